@@ -18,3 +18,5 @@ def register_envs() -> None:
     if "Goal-v0" not in registered:
         # No max_episode_steps: Goal ends itself on its 100th step (see GoalEnv).
         gym.register(id="Goal-v0", entry_point="pamdp.envs.goal:GoalEnv")
+    if "PamdpBandit-v0" not in registered:
+        gym.register(id="PamdpBandit-v0", entry_point="pamdp.envs.bandit:ContextualBanditEnv")

@@ -1,0 +1,90 @@
+"""A small contextual-bandit PAMDP for smoke tests and learning checks."""
+
+from __future__ import annotations
+
+from typing import Any, ClassVar
+
+import gymnasium as gym
+import numpy as np
+from gymnasium import spaces
+
+
+class ContextualBanditEnv(gym.Env):
+    """A three-step parameterised contextual bandit whose best action *and* best parameters
+    depend on the state.
+
+    Each step shows a context ``c = (c_0, c_1)`` drawn uniformly from ``[-1, 1]^2`` (plus the
+    step number, scaled to ``[0, 1)``). The actions are
+
+    - ``0`` *aim-right* ``(θ ∈ [0, 10])``: reward ``(1 + c_0)/2 · exp(-((u - c_1)/0.5)^2)``
+      with ``u = (θ - 5)/5``;
+    - ``1`` *aim-left* ``(θ ∈ [-1, 1])``: reward ``(1 - c_0)/2 · exp(-((θ + c_1)/0.5)^2)``;
+    - ``2`` *pass* (no parameters): reward ``0.25``.
+
+    So the sign of ``c_0`` picks the action and ``c_1`` the parameter, and a policy that ignores
+    either loses most of the reward. The optimal expected return is
+    ``3 · E[(1 + |c_0|)/2] = 2.25`` (:attr:`optimal_return`); the uniform random policy gets
+    about 0.64. The episode terminates after three steps. Randomness only comes from
+    ``self.np_random``.
+
+    Example::
+
+        >>> import gymnasium as gym, pamdp
+        >>> env = gym.make("PamdpBandit-v0")
+        >>> obs, info = env.reset(seed=0)
+        >>> obs, reward, terminated, truncated, info = env.step((2, ([5.0], [0.0], [])))
+        >>> reward
+        0.25
+    """
+
+    metadata: ClassVar[dict[str, Any]] = {"render_modes": []}
+    horizon = 3
+    optimal_return = 2.25
+
+    def __init__(self) -> None:
+        self.observation_space = spaces.Box(-1.0, 1.0, (3,), np.float32)
+        self.action_space = spaces.Tuple(
+            (
+                spaces.Discrete(3),
+                spaces.Tuple(
+                    (
+                        spaces.Box(0.0, 10.0, (1,), np.float32),
+                        spaces.Box(-1.0, 1.0, (1,), np.float32),
+                        spaces.Box(0.0, 0.0, (0,), np.float32),
+                    )
+                ),
+            )
+        )
+        self._context = np.zeros(2)
+        self._t = 0
+
+    def _observation(self) -> np.ndarray:
+        return np.array([*self._context, self._t / self.horizon], np.float32)
+
+    def reset(
+        self, *, seed: int | None = None, options: dict[str, Any] | None = None
+    ) -> tuple[np.ndarray, dict[str, Any]]:
+        super().reset(seed=seed)
+        self._t = 0
+        self._context = self.np_random.uniform(-1.0, 1.0, size=2)
+        return self._observation(), {}
+
+    def step(self, action: Any) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
+        k, params = action
+        k = int(k)
+        c0, c1 = self._context
+        if k == 0:
+            u = (float(np.asarray(params[0]).reshape(-1)[0]) - 5.0) / 5.0
+            reward = (1.0 + c0) / 2.0 * np.exp(-(((u - c1) / 0.5) ** 2))
+        elif k == 1:
+            theta = float(np.asarray(params[1]).reshape(-1)[0])
+            reward = (1.0 - c0) / 2.0 * np.exp(-(((theta + c1) / 0.5) ** 2))
+        elif k == 2:
+            reward = 0.25
+        else:
+            raise ValueError(f"Action index must be 0, 1 or 2, got {k}.")
+        self._t += 1
+        terminated = self._t >= self.horizon
+        if not terminated:
+            self._context = self.np_random.uniform(-1.0, 1.0, size=2)
+        return self._observation(), float(reward), terminated, False, {}

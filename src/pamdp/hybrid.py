@@ -1,0 +1,637 @@
+"""``HybridPolicy``: a discrete and a continuous Stable-Baselines3 agent that solve a PAMDP
+together, each learning in its own view of the environment."""
+
+from __future__ import annotations
+
+import importlib
+import io
+import json
+import math
+import time
+import zipfile
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+import stable_baselines3
+from stable_baselines3.common.base_class import BaseAlgorithm
+from stable_baselines3.common.callbacks import BaseCallback
+from stable_baselines3.common.monitor import Monitor
+from stable_baselines3.common.utils import configure_logger
+from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecEnv
+
+from pamdp.algorithms import AlgorithmSpec, Role, algorithm_name, is_on_policy, resolve_algorithm
+from pamdp.evaluation import EvalLog, Evaluation, evaluate_pamdp_policy
+from pamdp.spaces import PamdpAction, ParameterLayout, check_pamdp_action_space
+from pamdp.wrappers.views import DiscreteView, ParameterView, make_views
+
+EnvSpec = str | gym.Env | Callable[[], gym.Env]
+
+#: PAMDP steps per agent turn when not given: about this many, rounded up to whole rollouts.
+DEFAULT_TURN_STEPS = 1000
+CHECKPOINT_FORMAT = 1
+_ROLES: tuple[Role, Role] = ("discrete", "continuous")
+
+
+class HybridPolicy:
+    """Solve a PAMDP with two ordinary Stable-Baselines3 agents.
+
+    A parameterised action ``(k, θ)`` is split into two decisions: a *discrete* agent
+    (DQN, PPO, A2C, QR-DQN, …) chooses ``k`` from the state, and a *continuous* agent (SAC,
+    TD3, DDPG, PPO, A2C, TQC, …) chooses the parameters from the state and ``k``. Each agent
+    learns in its own view of the same live environments (:func:`pamdp.make_views`), where the
+    other agent's current policy fills in the missing half of the action, and :meth:`learn`
+    alternates between them in cycles. By Proposition 1 of the decomposition
+    (:class:`pamdp.PamdpToMdp`), the optimal policies of the decomposed problem are optimal for
+    the PAMDP.
+
+    :param env: the PAMDP: a registered id, a Gymnasium environment or a function returning
+        one. Its action space must be ``Tuple(Discrete(K), Tuple(Box_0..Box_{K-1}))`` and its
+        observations a flat ``Box``.
+    :param discrete: the discrete agent: an SB3 class, a name (``"dqn"``, ``"ppo"``, ``"a2c"``,
+        ``"qrdqn"``) or ``(class or name, kwargs)``. SB3's defaults apply to what is not given.
+    :param continuous: the continuous agent, likewise (``"sac"``, ``"td3"``, ``"ddpg"``,
+        ``"ppo"``, ``"a2c"``, ``"tqc"``, ``"crossq"``).
+    :param n_envs: number of environment copies stepped in parallel.
+    :param vec_env_cls: ``DummyVecEnv`` (default) or ``SubprocVecEnv``.
+    :param cycle_steps: PAMDP steps each agent takes per turn: one number for both or
+        ``(discrete, continuous)``; their ratio is the split of the budget. On-policy agents'
+        turns are rounded up to whole rollouts (``n_steps · n_envs``). Default: about
+        1000 each, rounded up to whole rollouts.
+    :param include_action: whether the continuous agent observes the one-hot of ``k``.
+    :param stochastic_partner: whether the partner explores (``predict(deterministic=False)``)
+        while the other agent learns. By default the partner acts greedily, so each agent
+        learns against the other's current best policy.
+    :param seed: seed of the agents and the environments; the same seed gives the same run.
+    :param device: torch device of both agents.
+    :param tensorboard_log: directory for TensorBoard logs, one run per agent, named
+        ``discrete_<ALGO>`` and ``continuous_<ALGO>``.
+    :param monitor_dir: directory for SB3 ``Monitor`` CSVs of the PAMDP training episodes.
+    :param verbose: SB3 verbosity of both agents.
+
+    Example::
+
+        >>> import gymnasium as gym, pamdp
+        >>> agent = pamdp.HybridPolicy("Platform-v0", discrete="dqn", continuous="sac", seed=0)
+        >>> agent.learn(total_timesteps=2_000)                                  # doctest: +SKIP
+        >>> obs, _ = gym.make("Platform-v0").reset(seed=0)
+        >>> k, params = agent.predict(obs)[0]       # -> (k, (p_0, p_1, p_2))
+
+    Reference: Masson, Ranchod & Konidaris (2016), "Reinforcement Learning with Parameterized
+    Actions", AAAI (the PAMDP formulation and the Platform and Goal domains).
+    """
+
+    def __init__(
+        self,
+        env: EnvSpec,
+        discrete: AlgorithmSpec = "dqn",
+        continuous: AlgorithmSpec = "sac",
+        *,
+        n_envs: int = 1,
+        vec_env_cls: type[DummyVecEnv] | type[SubprocVecEnv] | None = None,
+        cycle_steps: int | tuple[int, int] | None = None,
+        include_action: bool = True,
+        stochastic_partner: bool = False,
+        seed: int | None = None,
+        device: str = "auto",
+        tensorboard_log: str | None = None,
+        monitor_dir: str | None = None,
+        verbose: int = 0,
+    ) -> None:
+        classes = {
+            "discrete": resolve_algorithm(discrete, "discrete"),
+            "continuous": resolve_algorithm(continuous, "continuous"),
+        }
+        self.include_action = include_action
+        self.stochastic_partner = stochastic_partner
+        self.seed = seed
+        self.verbose = verbose
+        self.tensorboard_log = tensorboard_log
+        self._connect_envs(_make_venv(env, n_envs, vec_env_cls, seed, monitor_dir))
+        self.models: dict[Role, BaseAlgorithm] = {}
+        self.algorithm_kwargs: dict[Role, dict[str, Any]] = {}
+        for role in _ROLES:
+            cls, kwargs = classes[role]
+            self.algorithm_kwargs[role] = kwargs
+            self.models[role] = _build_model(cls, kwargs, self.views[role], role, seed, device)
+        self.cycle_steps = self._turn_lengths(cycle_steps)
+        self._connect_models()
+
+    # --- construction helpers -------------------------------------------------------------
+    def _connect_envs(self, venv: VecEnv) -> None:
+        self.layout: ParameterLayout = check_pamdp_action_space(venv.action_space)
+        self.observation_space = venv.observation_space
+        self.action_space = venv.action_space
+        discrete_view, parameter_view = make_views(venv, include_action=self.include_action)
+        self.views: dict[Role, DiscreteView | ParameterView] = {
+            "discrete": discrete_view,
+            "continuous": parameter_view,
+        }
+        self.live = discrete_view.live
+        self.n_envs = venv.num_envs
+
+    def _connect_models(self) -> None:
+        deterministic = not self.stochastic_partner
+        discrete, continuous = self.models["discrete"], self.models["continuous"]
+        self.views["discrete"].partner = lambda obs: continuous.predict(
+            obs, deterministic=deterministic
+        )[0]
+        self.views["continuous"].partner = lambda obs: discrete.predict(
+            obs, deterministic=deterministic
+        )[0]
+        for role in _ROLES:
+            name = f"{role}_{type(self.models[role]).__name__}"
+            self.models[role].set_logger(
+                configure_logger(self.verbose, self.tensorboard_log, name, True)
+            )
+
+    def _turn_lengths(self, cycle_steps: int | tuple[int, int] | None) -> dict[Role, int]:
+        if cycle_steps is None:
+            wanted = (DEFAULT_TURN_STEPS, DEFAULT_TURN_STEPS)
+        elif isinstance(cycle_steps, int):
+            wanted = (cycle_steps, cycle_steps)
+        else:
+            wanted = tuple(cycle_steps)
+        if len(wanted) != 2 or any(int(w) != w or w < 1 for w in wanted):
+            raise ValueError(
+                "cycle_steps must be a positive integer or a pair (discrete, continuous) of "
+                f"positive integers, got {cycle_steps!r}."
+            )
+        turns = {}
+        for role, steps in zip(_ROLES, wanted):
+            rollout = self._rollout_size(role)
+            turns[role] = int(math.ceil(steps / rollout) * rollout)
+        return turns
+
+    def _rollout_size(self, role: Role) -> int:
+        model = self.models[role]
+        return model.n_steps * self.n_envs if is_on_policy(type(model)) else self.n_envs
+
+    # --- training -------------------------------------------------------------------------
+    @property
+    def num_timesteps(self) -> int:
+        """PAMDP steps taken in training so far, by both agents together."""
+        return sum(model.num_timesteps for model in self.models.values())
+
+    def learn(
+        self,
+        total_timesteps: int,
+        *,
+        eval_env: EnvSpec | None = None,
+        eval_freq: int = 10_000,
+        n_eval_episodes: int = 10,
+        eval_log_path: str | None = None,
+        progress_bar: bool = False,
+    ) -> HybridPolicy:
+        """Train both agents for ``total_timesteps`` PAMDP steps, alternating turns.
+
+        The discrete agent goes first (an untrained DQN would otherwise act greedily as the
+        partner). Every turn resumes from the live environments' current state: nothing is
+        reset by a hand-over, only at episode ends. Schedules (DQN's ε, learning rates, PPO's
+        clip range) progress over each agent's share of the whole call, not per turn.
+
+        :param total_timesteps: PAMDP steps of this call, both agents together.
+        :param eval_env: an environment for periodic evaluation (deterministic policy), or
+            ``None`` for none.
+        :param eval_freq: evaluate every this many PAMDP steps (and at the start and the end).
+        :param n_eval_episodes: episodes per evaluation.
+        :param eval_log_path: directory for ``eval.csv`` and ``best_model.zip`` (the best
+            evaluation so far); ``None`` keeps results in :attr:`eval_history` only.
+        :param progress_bar: show one progress bar over the whole call (needs tqdm).
+        :return: ``self``.
+        """
+        if total_timesteps < 1:
+            raise ValueError(f"total_timesteps must be positive, got {total_timesteps}.")
+        start = self.num_timesteps
+        end = start + int(total_timesteps)
+        per_cycle = sum(self.cycle_steps.values())
+        for role, model in self.models.items():
+            share = total_timesteps * self.cycle_steps[role] / per_cycle
+            _use_whole_run_progress(model, model.num_timesteps + share)
+        evaluator = None
+        if eval_env is not None:
+            evaluator = _PeriodicEvaluation(
+                self, _make_env(eval_env), eval_freq, n_eval_episodes, eval_log_path
+            )
+        bar = _progress_bar(total_timesteps) if progress_bar else None
+        callbacks = {role: _TurnCallback(self, evaluator, bar) for role in _ROLES}
+        try:
+            if evaluator is not None:
+                evaluator.maybe_evaluate(force=True)
+            while self.num_timesteps < end:
+                for role in _ROLES:
+                    remaining = end - self.num_timesteps
+                    if remaining <= 0:
+                        break
+                    self._hand_over(role)
+                    self.models[role].learn(
+                        min(self.cycle_steps[role], remaining),
+                        callback=callbacks[role],
+                        reset_num_timesteps=False,
+                        tb_log_name=f"{role}_{type(self.models[role]).__name__}",
+                    )
+            if evaluator is not None:
+                evaluator.maybe_evaluate(force=True)
+        finally:
+            if bar is not None:
+                bar.close()
+        return self
+
+    def _hand_over(self, role: Role) -> None:
+        """Make ``role``'s model resume from the live environments' current state."""
+        model, view = self.models[role], self.views[role]
+        obs = view.current_obs()
+        model._last_obs = obs.copy()
+        model._last_original_obs = obs.copy()
+        model._last_episode_starts = self.live.episode_starts.copy()
+
+    # --- acting ---------------------------------------------------------------------------
+    def predict(
+        self, observation: np.ndarray, deterministic: bool = True
+    ) -> tuple[PamdpAction | list[PamdpAction], None]:
+        """The PAMDP action(s) for one observation or a batch.
+
+        :param observation: a state ``(obs_dim,)`` or a batch ``(n, obs_dim)``.
+        :param deterministic: act greedily (no exploration) with both agents.
+        :return: ``((k, (p_0, ..., p_{K-1})), None)`` for one observation, or a list of such
+            actions for a batch (the ``None`` mirrors SB3's recurrent state).
+        """
+        obs = np.asarray(observation, np.float32)
+        single = obs.ndim == 1
+        batch = obs[None] if single else obs
+        ks = np.asarray(self.models["discrete"].predict(batch, deterministic=deterministic)[0])
+        ks = ks.reshape(len(batch)).astype(np.int64)
+        parameter_obs = _observe_parameters(batch, ks, self.layout.n_actions, self.include_action)
+        normalized = self.models["continuous"].predict(parameter_obs, deterministic=deterministic)
+        env_params = self.layout.to_env(np.asarray(normalized[0]).reshape(len(batch), -1))
+        actions = [self.layout.action(k, p) for k, p in zip(ks, env_params)]
+        return (actions[0] if single else actions), None
+
+    def evaluate(
+        self,
+        env: EnvSpec,
+        n_episodes: int = 10,
+        deterministic: bool = True,
+        seed: int | None = None,
+    ) -> tuple[float, float]:
+        """Mean and standard deviation of the return over ``n_episodes`` episodes."""
+        result = self.evaluate_episodes(env, n_episodes, deterministic, seed)
+        return result.mean_return, result.std_return
+
+    def evaluate_episodes(
+        self,
+        env: EnvSpec,
+        n_episodes: int = 10,
+        deterministic: bool = True,
+        seed: int | None = None,
+    ) -> Evaluation:
+        """Like :meth:`evaluate`, returning every episode's return, length and success."""
+        env = _make_env(env)
+        return evaluate_pamdp_policy(
+            lambda obs: self.predict(obs, deterministic)[0], env, n_episodes, seed
+        )
+
+    # --- persistence ----------------------------------------------------------------------
+    def save(self, path: str | Path) -> None:
+        """Save both agents and the pairing to one zip file (written atomically)."""
+        path = Path(path)
+        if path.suffix != ".zip":
+            path = path.with_suffix(".zip")
+        meta = {
+            "format": CHECKPOINT_FORMAT,
+            "pamdp_version": _version(),
+            "sb3_version": stable_baselines3.__version__,
+            "include_action": self.include_action,
+            "stochastic_partner": self.stochastic_partner,
+            "cycle_steps": [self.cycle_steps[r] for r in _ROLES],
+            "layout": {
+                "shapes": [list(s) for s in self.layout.shapes],
+                "low": self.layout.low.tolist(),
+                "high": self.layout.high.tolist(),
+            },
+            "observation_shape": list(self.observation_space.shape),
+        }
+        for role in _ROLES:
+            cls = type(self.models[role])
+            meta[role] = {"name": algorithm_name(cls), "class": f"{cls.__module__}:{cls.__name__}"}
+        tmp = path.with_name(f".{path.name}.tmp")
+        path.parent.mkdir(parents=True, exist_ok=True)
+        with zipfile.ZipFile(tmp, "w", zipfile.ZIP_DEFLATED) as archive:
+            archive.writestr("hybrid.json", json.dumps(meta, indent=2))
+            for role in _ROLES:
+                buffer = io.BytesIO()
+                self.models[role].save(buffer, exclude=["_update_current_progress_remaining"])
+                archive.writestr(f"{role}.zip", buffer.getvalue())
+        tmp.replace(path)
+
+    @classmethod
+    def load(
+        cls,
+        path: str | Path,
+        env: EnvSpec | None = None,
+        *,
+        n_envs: int = 1,
+        vec_env_cls: type[DummyVecEnv] | type[SubprocVecEnv] | None = None,
+        seed: int | None = None,
+        device: str = "auto",
+        tensorboard_log: str | None = None,
+        verbose: int = 0,
+    ) -> HybridPolicy:
+        """Load a policy saved by :meth:`save`.
+
+        :param path: the checkpoint.
+        :param env: the PAMDP to continue training in; ``None`` loads for :meth:`predict` only.
+        :raises ValueError: if the file is not a pamdp checkpoint, is corrupted, or was trained
+            on an environment whose spaces differ from ``env``'s.
+        """
+        meta, blobs = _read_checkpoint(Path(path))
+        self = cls.__new__(cls)
+        self.include_action = bool(meta["include_action"])
+        self.stochastic_partner = bool(meta["stochastic_partner"])
+        self.seed, self.verbose, self.tensorboard_log = seed, verbose, tensorboard_log
+        saved = meta["layout"]
+        saved_layout = ParameterLayout(
+            tuple(tuple(s) for s in saved["shapes"]),
+            np.asarray(saved["low"], np.float64),
+            np.asarray(saved["high"], np.float64),
+        )
+        if env is not None:
+            self._connect_envs(_make_venv(env, n_envs, vec_env_cls, seed, None))
+            _check_same_problem(path, meta, saved_layout, self.layout, self.observation_space)
+        else:
+            self.layout = saved_layout
+            self.views = {}
+            self.n_envs = n_envs
+        self.models = {}
+        self.algorithm_kwargs = {role: {} for role in _ROLES}
+        for role in _ROLES:
+            algo_cls = _import_class(meta[role]["class"], path)
+            try:
+                self.models[role] = algo_cls.load(
+                    io.BytesIO(blobs[role]), env=self.views.get(role), device=device
+                )
+            except (ValueError, KeyError, zipfile.BadZipFile, RuntimeError) as e:
+                raise ValueError(
+                    f"Cannot load the {role} agent ({algo_cls.__name__}) from {path}: {e}"
+                ) from e
+        if env is not None:
+            self.cycle_steps = self._turn_lengths(tuple(meta["cycle_steps"]))
+            self._connect_models()
+        else:
+            self.cycle_steps = dict(zip(_ROLES, meta["cycle_steps"]))
+            self.observation_space = self.models["discrete"].observation_space
+        return self
+
+    def close(self) -> None:
+        """Close the training environments."""
+        if self.views:
+            self.views["discrete"].close()
+
+    @property
+    def discrete_model(self) -> BaseAlgorithm:
+        """The SB3 model that chooses the discrete action."""
+        return self.models["discrete"]
+
+    @property
+    def continuous_model(self) -> BaseAlgorithm:
+        """The SB3 model that chooses the parameters."""
+        return self.models["continuous"]
+
+    def __repr__(self) -> str:
+        names = ", ".join(f"{r}={type(m).__name__}" for r, m in self.models.items())
+        return f"HybridPolicy({names}, {self.layout.describe()})"
+
+
+# --- training machinery ---------------------------------------------------------------------
+class _TurnCallback(BaseCallback):
+    """One per agent for a whole :meth:`HybridPolicy.learn` call (never re-wrapped)."""
+
+    def __init__(
+        self, hybrid: HybridPolicy, evaluator: _PeriodicEvaluation | None, bar: Any
+    ) -> None:
+        super().__init__()
+        self.hybrid, self.evaluator, self.bar = hybrid, evaluator, bar
+
+    def _on_step(self) -> bool:
+        if self.bar is not None:
+            self.bar.update(self.training_env.num_envs)
+        if self.evaluator is not None:
+            self.evaluator.maybe_evaluate()
+        return True
+
+
+class _PeriodicEvaluation:
+    def __init__(
+        self,
+        hybrid: HybridPolicy,
+        env: gym.Env,
+        eval_freq: int,
+        n_episodes: int,
+        log_path: str | None,
+    ) -> None:
+        if eval_freq < 1:
+            raise ValueError(f"eval_freq must be positive, got {eval_freq}.")
+        self.hybrid, self.env, self.freq, self.n_episodes = hybrid, env, eval_freq, n_episodes
+        self.log_path = Path(log_path) if log_path is not None else None
+        self.log = EvalLog(self.log_path / "eval.csv") if self.log_path is not None else None
+        rows = self.log.rows if self.log is not None else []
+        self.last = rows[-1]["timesteps"] if rows else None
+        self.best = max((row["mean_return"] for row in rows), default=-math.inf)
+        self.started = time.perf_counter()
+        self._seed = None if hybrid.seed is None else hybrid.seed + 10_000
+        self.history: list[tuple[int, Evaluation]] = []
+        hybrid.eval_history = self.history
+
+    def maybe_evaluate(self, force: bool = False) -> None:
+        now = self.hybrid.num_timesteps
+        due = self.last is None or now - self.last >= self.freq
+        if not (due or (force and now != self.last)):
+            return
+        self.last = now
+        result = evaluate_pamdp_policy(
+            lambda obs: self.hybrid.predict(obs, True)[0], self.env, self.n_episodes, self._seed
+        )
+        self._seed = None  # seed the evaluation stream once, then let it continue
+        self.history.append((now, result))
+        for model in self.hybrid.models.values():
+            model.logger.record("eval/mean_reward", result.mean_return)
+            model.logger.record("eval/success_rate", result.success_rate)
+            model.logger.record("eval/pamdp_timesteps", now)
+        if self.log is not None:
+            self.log.append(now, result, time.perf_counter() - self.started)
+        if result.mean_return > self.best:
+            self.best = result.mean_return
+            if self.log_path is not None:
+                self.hybrid.save(self.log_path / "best_model.zip")
+
+
+def _use_whole_run_progress(model: BaseAlgorithm, total: float) -> None:
+    """Make ``model``'s schedules run over ``total`` of its own steps instead of per ``learn``
+    call (SB3 measures progress per call, so alternating turns would, e.g., use up DQN's ε
+    decay in the first turn)."""
+
+    def update(num_timesteps: int, total_timesteps: int) -> None:
+        model._current_progress_remaining = max(0.0, 1.0 - float(num_timesteps) / total)
+
+    model._update_current_progress_remaining = update  # type: ignore[method-assign]
+    update(model.num_timesteps, 0)
+
+
+def _build_model(
+    cls: type[BaseAlgorithm],
+    kwargs: dict[str, Any],
+    view: VecEnv,
+    role: Role,
+    seed: int | None,
+    device: str,
+) -> BaseAlgorithm:
+    kwargs = dict(kwargs)
+    policy = kwargs.pop("policy", "MlpPolicy")
+    try:
+        return cls(policy, view, seed=seed, device=device, **kwargs)
+    except AssertionError as e:
+        if "only supports" in str(e) or "action space" in str(e).lower():
+            raise TypeError(
+                f"{cls.__name__} cannot be the {role} agent: its view has the action space "
+                f"{view.action_space!r} ({e})"
+            ) from e
+        raise
+    except TypeError as e:
+        raise TypeError(f"Invalid arguments for the {role} agent {cls.__name__}: {e}") from e
+
+
+def _make_env(env: EnvSpec) -> gym.Env:
+    if isinstance(env, str):
+        return gym.make(env)
+    if isinstance(env, gym.Env):
+        return env
+    if callable(env):
+        return env()
+    raise TypeError(f"Expected an environment id, a gymnasium.Env or a factory, got {env!r}.")
+
+
+def _make_venv(
+    env: EnvSpec,
+    n_envs: int,
+    vec_env_cls: type[VecEnv] | None,
+    seed: int | None,
+    monitor_dir: str | None,
+) -> VecEnv:
+    if n_envs < 1:
+        raise ValueError(f"n_envs must be at least 1, got {n_envs}.")
+    if isinstance(env, gym.Env):
+        check_pamdp_action_space(env.action_space)
+        if n_envs == 1:
+            instance = env
+            factory: str | Callable[[], gym.Env] = lambda: instance  # noqa: E731
+        elif env.spec is not None:
+            spec = env.spec
+            factory = lambda: gym.make(spec)  # noqa: E731
+        else:
+            raise TypeError(
+                "With n_envs > 1, give the environment as an id or a factory function, not an "
+                "instance without a spec."
+            )
+    else:
+        factory = env
+
+    def make(rank: int) -> Callable[[], gym.Env]:
+        def build() -> gym.Env:
+            env = gym.make(factory) if isinstance(factory, str) else factory()
+            path = None if monitor_dir is None else str(Path(monitor_dir) / str(rank))
+            if path is not None:
+                Path(monitor_dir).mkdir(parents=True, exist_ok=True)
+            return Monitor(env, filename=path)
+
+        return build
+
+    venv = (vec_env_cls or DummyVecEnv)([make(rank) for rank in range(n_envs)])
+    venv.seed(seed)
+    return venv
+
+
+def _observe_parameters(
+    states: np.ndarray, ks: np.ndarray, n_actions: int, include_action: bool
+) -> np.ndarray:
+    if not include_action:
+        return states
+    onehot = np.zeros((len(ks), n_actions), np.float32)
+    onehot[np.arange(len(ks)), ks] = 1.0
+    return np.concatenate([states, onehot], axis=1)
+
+
+def _progress_bar(total: int) -> Any:
+    try:
+        from tqdm.auto import tqdm
+    except ImportError as e:
+        raise ImportError(
+            "progress_bar=True needs tqdm: `pip install 'pamdp[progress]'`."
+        ) from e
+    return tqdm(total=total, unit="step", desc="PAMDP steps")
+
+
+# --- checkpoints ----------------------------------------------------------------------------
+def _read_checkpoint(path: Path) -> tuple[dict[str, Any], dict[str, bytes]]:
+    if not path.exists() and path.with_suffix(".zip").exists():
+        path = path.with_suffix(".zip")
+    try:
+        with zipfile.ZipFile(path) as archive:
+            names = set(archive.namelist())
+            missing = {"hybrid.json", "discrete.zip", "continuous.zip"} - names
+            if missing:
+                raise ValueError(
+                    f"{path} is not a pamdp HybridPolicy checkpoint (missing {sorted(missing)})."
+                )
+            meta = json.loads(archive.read("hybrid.json"))
+            blobs = {role: archive.read(f"{role}.zip") for role in _ROLES}
+    except (zipfile.BadZipFile, EOFError, json.JSONDecodeError, zipfile.LargeZipFile) as e:
+        raise ValueError(f"{path} is corrupted or not a pamdp checkpoint: {e}") from e
+    if meta.get("format") != CHECKPOINT_FORMAT:
+        raise ValueError(
+            f"{path} has checkpoint format {meta.get('format')!r}; this version of pamdp reads "
+            f"format {CHECKPOINT_FORMAT}."
+        )
+    return meta, blobs
+
+
+def _check_same_problem(
+    path: str | Path,
+    meta: dict[str, Any],
+    saved: ParameterLayout,
+    layout: ParameterLayout,
+    observation_space: gym.Space,
+) -> None:
+    same_layout = (
+        saved.shapes == layout.shapes
+        and np.allclose(saved.low, layout.low)
+        and np.allclose(saved.high, layout.high)
+    )
+    if not same_layout:
+        raise ValueError(
+            f"{path} was trained on actions {saved.describe()}, but the environment has "
+            f"{layout.describe()}."
+        )
+    if list(observation_space.shape) != list(meta["observation_shape"]):
+        raise ValueError(
+            f"{path} was trained on observations of shape {tuple(meta['observation_shape'])}, "
+            f"but the environment's are {observation_space.shape}."
+        )
+
+
+def _import_class(qualified: str, path: str | Path) -> type[BaseAlgorithm]:
+    module, _, name = qualified.partition(":")
+    try:
+        cls = getattr(importlib.import_module(module), name)
+    except (ImportError, AttributeError) as e:
+        raise ValueError(
+            f"{path} needs the algorithm {qualified}, which is not available: {e}"
+        ) from e
+    return cls
+
+
+def _version() -> str:
+    from pamdp import __version__
+
+    return __version__

@@ -1,0 +1,252 @@
+"""``PamdpToMdpView``: the two ordinary MDPs in which a discrete and a continuous agent learn.
+
+Both views share one set of live PAMDP environments (:class:`LivePamdp`). In the *discrete
+view* an agent chooses ``k`` and the continuous partner fills in the parameters; in the
+*parameter view* the discrete partner has already chosen ``k`` and the agent supplies the
+parameters. Each view is a Stable-Baselines3 ``VecEnv`` with a plain ``Discrete`` or ``Box``
+action space, so any SB3 algorithm can learn in it unmodified.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+from typing import Any
+
+import numpy as np
+from gymnasium import spaces
+from stable_baselines3.common.vec_env import VecEnv
+from stable_baselines3.common.vec_env.base_vec_env import VecEnvObs, VecEnvStepReturn
+
+from pamdp.spaces import ParameterLayout, check_pamdp_action_space
+from pamdp.wrappers.decomposed import check_box_observation_space
+
+#: A partner policy: a batch of view observations in, a batch of view actions out.
+Partner = Callable[[np.ndarray], np.ndarray]
+
+
+class LivePamdp:
+    """The live PAMDP environments that both views step, and their current state.
+
+    :param venv: a ``VecEnv`` of PAMDP environments (each usually wrapped in SB3's ``Monitor``,
+        so that PAMDP episode statistics are recorded once, at this level).
+    """
+
+    def __init__(self, venv: VecEnv) -> None:
+        self.venv = venv
+        self.layout: ParameterLayout = check_pamdp_action_space(venv.action_space)
+        self.state_space = check_box_observation_space(venv.observation_space, "PamdpToMdpView")
+        self.num_envs = venv.num_envs
+        self.state: np.ndarray | None = None
+        self.episode_starts = np.ones(self.num_envs, dtype=bool)
+        #: Increases with every reset and step; views use it to know their cache is stale.
+        self.version = 0
+
+    def reset(self) -> np.ndarray:
+        self.state = np.asarray(self.venv.reset())
+        self.episode_starts = np.ones(self.num_envs, dtype=bool)
+        self.version += 1
+        return self.state
+
+    def step(
+        self, ks: np.ndarray, normalized_params: np.ndarray, source: str
+    ) -> VecEnvStepReturn:
+        """Submit ``(k_i, θ_i)`` to every environment; ``θ`` is flat and in ``[-1, 1]``.
+
+        :param source: who produced ``θ``, named in the error if it is not finite.
+        """
+        if self.state is None:
+            raise RuntimeError("The PAMDP environments have not been reset yet.")
+        layout = self.layout
+        env_params = layout.to_env(normalized_params)
+        actions = []
+        for k, theta in zip(ks, env_params):
+            layout.check_finite(int(k), theta, source)
+            actions.append(layout.action(int(k), theta))
+        obs, rewards, dones, infos = self.venv.step(actions)
+        self.state = np.asarray(obs)
+        self.episode_starts = np.asarray(dones, dtype=bool)
+        self.version += 1
+        return self.state, rewards, dones, infos
+
+
+class PamdpToMdpView(VecEnv):
+    """Base class of the two views of a :class:`LivePamdp`.
+
+    Subclasses define the view's spaces and how a view action becomes a PAMDP action. The
+    other agent's policy, the *partner*, is a callable from a batch of its own observations
+    to a batch of its actions (set :attr:`partner`; :class:`pamdp.HybridPolicy` does).
+
+    Use :func:`make_views` to build both views over the same environments.
+    """
+
+    def __init__(
+        self,
+        live: LivePamdp,
+        observation_space: spaces.Space,
+        action_space: spaces.Space,
+        partner: Partner | None = None,
+    ) -> None:
+        self.live = live
+        self.partner = partner
+        super().__init__(live.num_envs, observation_space, action_space)
+        self._actions: np.ndarray | None = None
+
+    # What an agent that takes over control must resume from (its ``_last_obs``).
+    def current_obs(self) -> np.ndarray:
+        """The view observation of the live environments' current state (no reset)."""
+        if self.live.state is None:
+            self.live.reset()
+        return self._observe(self.live.state)
+
+    def _observe(self, state: np.ndarray) -> np.ndarray:
+        raise NotImplementedError
+
+    def _ask_partner(self, obs: np.ndarray) -> np.ndarray:
+        if self.partner is None:
+            raise RuntimeError(
+                f"{type(self).__name__} has no partner policy to fill in the other half of the "
+                "action: set view.partner (HybridPolicy does this)."
+            )
+        return np.asarray(self.partner(obs))
+
+    # --- VecEnv API -----------------------------------------------------------------------
+    def reset(self) -> VecEnvObs:
+        return self._observe(self.live.reset())
+
+    def step_async(self, actions: np.ndarray) -> None:
+        self._actions = np.asarray(actions)
+
+    def seed(self, seed: int | None = None) -> Sequence[int | None]:
+        return self.live.venv.seed(seed)
+
+    def set_options(self, options: list[dict] | dict | None = None) -> None:
+        self.live.venv.set_options(options)
+
+    def close(self) -> None:
+        self.live.venv.close()
+
+    def get_attr(self, attr_name: str, indices: Any = None) -> list[Any]:
+        return self.live.venv.get_attr(attr_name, indices)
+
+    def set_attr(self, attr_name: str, value: Any, indices: Any = None) -> None:
+        self.live.venv.set_attr(attr_name, value, indices)
+
+    def env_method(
+        self, method_name: str, *method_args: Any, indices: Any = None, **method_kwargs: Any
+    ) -> list[Any]:
+        return self.live.venv.env_method(
+            method_name, *method_args, indices=indices, **method_kwargs
+        )
+
+    def env_is_wrapped(self, wrapper_class: type, indices: Any = None) -> list[bool]:
+        return self.live.venv.env_is_wrapped(wrapper_class, indices)
+
+    def get_images(self) -> Sequence[np.ndarray | None]:
+        return self.live.venv.get_images()
+
+
+class DiscreteView(PamdpToMdpView):
+    """The discrete agent's MDP: observe the state ``s``, choose ``k ∈ Discrete(K)``.
+
+    On each step the continuous partner is asked, in one batched call, for the parameters of
+    the chosen actions; its observations are the parameter view's ``(s, one-hot k)``.
+    """
+
+    def __init__(self, live: LivePamdp, parameter_view: ParameterView) -> None:
+        super().__init__(live, live.state_space, spaces.Discrete(live.layout.n_actions))
+        self._parameter_view = parameter_view
+
+    def _observe(self, state: np.ndarray) -> np.ndarray:
+        return state
+
+    def step_wait(self) -> VecEnvStepReturn:
+        ks = np.asarray(self._actions).reshape(self.num_envs).astype(np.int64)
+        partner_obs = self._parameter_view.observe_with(self.live.state, ks)
+        params = self._ask_partner(partner_obs)
+        return self.live.step(ks, params, source="The continuous partner")
+
+
+class ParameterView(PamdpToMdpView):
+    """The continuous agent's MDP: observe ``(s, one-hot k)`` with ``k`` already chosen by
+    the discrete partner, act with all parameters as one flat vector in ``[-1, 1]^P``.
+
+    Only the chosen action's slice of the vector reaches the environment. The next
+    observation's ``k`` is the partner's choice in the next state, also for the
+    ``terminal_observation`` of an episode that ended, so that bootstrapping from a truncated
+    episode uses the value of the state the agent would really act in.
+
+    :param include_action: append the one-hot of ``k`` to the state (the paper's enhanced
+        state ``(s, a_d)``). ``False`` reproduces the paper's reference implementation, in which
+        the parameter agent never sees which action it parameterises.
+    """
+
+    def __init__(self, live: LivePamdp, include_action: bool = True) -> None:
+        self.include_action = include_action
+        state_space = live.state_space
+        n_actions = live.layout.n_actions
+        if include_action:
+            observation_space = spaces.Box(
+                np.concatenate([state_space.low, np.zeros(n_actions)]).astype(np.float32),
+                np.concatenate([state_space.high, np.ones(n_actions)]).astype(np.float32),
+                dtype=np.float32,
+            )
+        else:
+            observation_space = state_space
+        super().__init__(live, observation_space, live.layout.normalized_space())
+        self._pending: tuple[int, np.ndarray] | None = None  # (live version, chosen ks)
+
+    def observe_with(self, state: np.ndarray, ks: np.ndarray) -> np.ndarray:
+        """The view observation of ``state`` with discrete actions ``ks`` already chosen."""
+        if not self.include_action:
+            return state
+        onehot = np.zeros((len(ks), self.live.layout.n_actions), np.float32)
+        onehot[np.arange(len(ks)), ks] = 1.0
+        return np.concatenate([np.asarray(state, np.float32), onehot], axis=1)
+
+    def _choose(self, state: np.ndarray) -> np.ndarray:
+        return np.asarray(self._ask_partner(state)).reshape(len(state)).astype(np.int64)
+
+    def _pending_actions(self) -> np.ndarray:
+        if self._pending is None or self._pending[0] != self.live.version:
+            self._pending = (self.live.version, self._choose(self.live.state))
+        return self._pending[1]
+
+    def _observe(self, state: np.ndarray) -> np.ndarray:
+        return self.observe_with(state, self._pending_actions())
+
+    def step_wait(self) -> VecEnvStepReturn:
+        ks = self._pending_actions()
+        params = np.asarray(self._actions, np.float64).reshape(self.num_envs, -1)
+        state, rewards, dones, infos = self.live.step(ks, params, source="The continuous agent")
+        obs = self._observe(state)
+        ended = [i for i, done in enumerate(dones) if done and "terminal_observation" in infos[i]]
+        if ended:
+            terminal_states = np.stack([infos[i]["terminal_observation"] for i in ended])
+            terminal_obs = self.observe_with(terminal_states, self._choose(terminal_states))
+            for i, o in zip(ended, terminal_obs):
+                infos[i]["terminal_observation"] = o
+        return obs, rewards, dones, infos
+
+
+def make_views(
+    venv: VecEnv, include_action: bool = True
+) -> tuple[DiscreteView, ParameterView]:
+    """Build the discrete and the parameter view over the same live PAMDP environments.
+
+    :param venv: a ``VecEnv`` of PAMDP environments.
+    :param include_action: whether the parameter view's observation carries the one-hot of the
+        chosen discrete action (see :class:`ParameterView`).
+    :return: ``(discrete_view, parameter_view)``; set each one's ``partner`` before stepping.
+
+    Example::
+
+        >>> import gymnasium as gym, numpy as np, pamdp
+        >>> from stable_baselines3.common.env_util import make_vec_env
+        >>> discrete_view, parameter_view = pamdp.make_views(make_vec_env("Platform-v0", 2))
+        >>> discrete_view.partner = lambda obs: np.zeros((len(obs), 3))   # mid-range params
+        >>> obs = discrete_view.reset()
+        >>> obs, rewards, dones, infos = discrete_view.step(np.array([0, 1]))
+    """
+    live = LivePamdp(venv)
+    parameter_view = ParameterView(live, include_action=include_action)
+    return DiscreteView(live, parameter_view), parameter_view
