@@ -32,6 +32,8 @@ EnvSpec = str | gym.Env | Callable[[], gym.Env]
 #: PAMDP steps per agent turn when not given: about this many, rounded up to whole rollouts.
 DEFAULT_TURN_STEPS = 1000
 CHECKPOINT_FORMAT = 1
+#: ``callback(policy, timesteps, evaluation)`` after each evaluation; ``False`` stops training.
+EvaluationCallback = Callable[["HybridPolicy", int, Evaluation], "bool | None"]
 _ROLES: tuple[Role, Role] = ("discrete", "continuous")
 
 
@@ -183,6 +185,7 @@ class HybridPolicy:
         eval_freq: int = 10_000,
         n_eval_episodes: int = 10,
         eval_log_path: str | None = None,
+        callback: EvaluationCallback | None = None,
         progress_bar: bool = False,
     ) -> HybridPolicy:
         """Train both agents for ``total_timesteps`` PAMDP steps, alternating turns.
@@ -199,6 +202,8 @@ class HybridPolicy:
         :param n_eval_episodes: episodes per evaluation.
         :param eval_log_path: directory for ``eval.csv`` and ``best_model.zip`` (the best
             evaluation so far); ``None`` keeps results in :attr:`eval_history` only.
+        :param callback: called as ``callback(policy, timesteps, evaluation)`` after every
+            evaluation (e.g. to write a checkpoint); returning ``False`` stops training.
         :param progress_bar: show one progress bar over the whole call (needs tqdm).
         :return: ``self``.
         """
@@ -213,17 +218,17 @@ class HybridPolicy:
         evaluator = None
         if eval_env is not None:
             evaluator = _PeriodicEvaluation(
-                self, _make_env(eval_env), eval_freq, n_eval_episodes, eval_log_path
+                self, _make_env(eval_env), eval_freq, n_eval_episodes, eval_log_path, callback
             )
         bar = _progress_bar(total_timesteps) if progress_bar else None
         callbacks = {role: _TurnCallback(self, evaluator, bar) for role in _ROLES}
         try:
             if evaluator is not None:
                 evaluator.maybe_evaluate(force=True)
-            while self.num_timesteps < end:
+            while self.num_timesteps < end and not (evaluator and evaluator.stopped):
                 for role in _ROLES:
                     remaining = end - self.num_timesteps
-                    if remaining <= 0:
+                    if remaining <= 0 or (evaluator and evaluator.stopped):
                         break
                     self._hand_over(role)
                     self.models[role].learn(
@@ -232,7 +237,7 @@ class HybridPolicy:
                         reset_num_timesteps=False,
                         tb_log_name=f"{role}_{type(self.models[role]).__name__}",
                     )
-            if evaluator is not None:
+            if evaluator is not None and not evaluator.stopped:
                 evaluator.maybe_evaluate(force=True)
         finally:
             if bar is not None:
@@ -419,6 +424,7 @@ class _TurnCallback(BaseCallback):
             self.bar.update(self.training_env.num_envs)
         if self.evaluator is not None:
             self.evaluator.maybe_evaluate()
+            return not self.evaluator.stopped
         return True
 
 
@@ -430,6 +436,7 @@ class _PeriodicEvaluation:
         eval_freq: int,
         n_episodes: int,
         log_path: str | None,
+        callback: EvaluationCallback | None,
     ) -> None:
         if eval_freq < 1:
             raise ValueError(f"eval_freq must be positive, got {eval_freq}.")
@@ -442,6 +449,8 @@ class _PeriodicEvaluation:
         self.started = time.perf_counter()
         self._seed = None if hybrid.seed is None else hybrid.seed + 10_000
         self.history: list[tuple[int, Evaluation]] = []
+        self.callback = callback
+        self.stopped = False
         hybrid.eval_history = self.history
 
     def maybe_evaluate(self, force: bool = False) -> None:
@@ -465,6 +474,8 @@ class _PeriodicEvaluation:
             self.best = result.mean_return
             if self.log_path is not None:
                 self.hybrid.save(self.log_path / "best_model.zip")
+        if self.callback is not None and self.callback(self.hybrid, now, result) is False:
+            self.stopped = True
 
 
 def _use_whole_run_progress(model: BaseAlgorithm, total: float) -> None:
