@@ -1,34 +1,60 @@
 """pamdp: parameterised-action MDPs solved with ordinary Stable-Baselines3 agents.
 
 Importing the package registers the benchmark environments ``Platform-v0``, ``Goal-v0`` and
-the small test problem ``PamdpBandit-v0`` with Gymnasium.
+the small test problem ``PamdpBandit-v0`` with Gymnasium. The agents (``HybridPolicy``, the
+views) load Stable-Baselines3 and torch on first use, so environment-only users never pay
+for them.
 """
 
+from __future__ import annotations
+
+import importlib
+from typing import TYPE_CHECKING, Any
+
 from pamdp.envs import register_envs
-from pamdp.hybrid import HybridPolicy
 from pamdp.spaces import ParameterLayout, check_pamdp_action_space
-from pamdp.wrappers import (
-    DiscreteView,
-    LivePamdp,
-    PamdpToMdp,
-    PamdpToMdpView,
-    ParameterView,
-    make_views,
-)
+from pamdp.wrappers import GoalObservationWrapper, PamdpToMdp, SharedParameters
+
+if TYPE_CHECKING:
+    from pamdp.hybrid import HybridPolicy
+    from pamdp.wrappers.views import (
+        DiscreteView,
+        LivePamdp,
+        PamdpToMdpView,
+        ParameterView,
+        make_views,
+    )
 
 __version__ = "0.1.0"
 
+_LAZY = {
+    "HybridPolicy": "pamdp.hybrid",
+    **{
+        name: "pamdp.wrappers.views"
+        for name in ("DiscreteView", "LivePamdp", "PamdpToMdpView", "ParameterView", "make_views")
+    },
+}
+
 __all__ = [
     "DiscreteView",
+    "GoalObservationWrapper",
     "HybridPolicy",
     "LivePamdp",
     "PamdpToMdp",
     "PamdpToMdpView",
     "ParameterLayout",
     "ParameterView",
+    "SharedParameters",
     "__version__",
     "check_pamdp_action_space",
     "make_views",
 ]
+
+
+def __getattr__(name: str) -> Any:
+    if name in _LAZY:
+        return getattr(importlib.import_module(_LAZY[name]), name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
 
 register_envs()

@@ -16,15 +16,15 @@ class ContextualBanditEnv(gym.Env):
     Each step shows a context ``c = (c_0, c_1)`` drawn uniformly from ``[-1, 1]^2`` (plus the
     step number, scaled to ``[0, 1)``). The actions are
 
-    - ``0`` *aim-right* ``(θ ∈ [0, 10])``: reward ``(1 + c_0)/2 · exp(-((u - c_1)/0.5)^2)``
+    - ``0`` *aim-right* ``(θ ∈ [0, 10])``: reward ``(1 + c_0)/2 · max(0, 1 - |u - c_1|)``
       with ``u = (θ - 5)/5``;
-    - ``1`` *aim-left* ``(θ ∈ [-1, 1])``: reward ``(1 - c_0)/2 · exp(-((θ + c_1)/0.5)^2)``;
+    - ``1`` *aim-left* ``(θ ∈ [-1, 1])``: reward ``(1 - c_0)/2 · max(0, 1 - |θ + c_1|)``;
     - ``2`` *pass* (no parameters): reward ``0.25``.
 
     So the sign of ``c_0`` picks the action and ``c_1`` the parameter, and a policy that ignores
     either loses most of the reward. The optimal expected return is
     ``3 · E[(1 + |c_0|)/2] = 2.25`` (:attr:`optimal_return`); the uniform random policy gets
-    about 0.64. The episode terminates after three steps. Randomness only comes from
+    about 0.67. The episode terminates after three steps. Randomness only comes from
     ``self.np_random``.
 
     Example::
@@ -75,10 +75,10 @@ class ContextualBanditEnv(gym.Env):
         c0, c1 = self._context
         if k == 0:
             u = (float(np.asarray(params[0]).reshape(-1)[0]) - 5.0) / 5.0
-            reward = (1.0 + c0) / 2.0 * np.exp(-(((u - c1) / 0.5) ** 2))
+            reward = (1.0 + c0) / 2.0 * max(0.0, 1.0 - abs(u - c1))
         elif k == 1:
             theta = float(np.asarray(params[1]).reshape(-1)[0])
-            reward = (1.0 - c0) / 2.0 * np.exp(-(((theta + c1) / 0.5) ** 2))
+            reward = (1.0 - c0) / 2.0 * max(0.0, 1.0 - abs(theta + c1))
         elif k == 2:
             reward = 0.25
         else:

@@ -65,7 +65,6 @@ class Window:
     def show(self, canvas: Canvas) -> None:
         pygame = self.pygame
         if self._screen is None:
-            pygame.init()
             pygame.display.init()
             pygame.display.set_caption(self.title)
             self._screen = pygame.display.set_mode((canvas.width, canvas.height))
@@ -78,5 +77,4 @@ class Window:
     def close(self) -> None:
         if self._screen is not None:
             self.pygame.display.quit()
-            self.pygame.quit()
             self._screen = None

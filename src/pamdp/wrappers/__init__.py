@@ -1,13 +1,27 @@
-"""Wrappers: the decomposed MDP, the two agent views, and space adapters."""
+"""Wrappers: the decomposed MDP, the two agent views, and space adapters.
 
+The views need Stable-Baselines3 (and so torch); they are imported on first use, so that
+``import pamdp`` stays light for users who only want the environments.
+"""
+
+from __future__ import annotations
+
+import importlib
+from typing import Any
+
+from pamdp.wrappers.adapters import SharedParameters
 from pamdp.wrappers.decomposed import PamdpToMdp
-from pamdp.wrappers.views import DiscreteView, LivePamdp, PamdpToMdpView, ParameterView, make_views
+from pamdp.wrappers.goal_features import GoalObservationWrapper
 
-__all__ = [
-    "DiscreteView",
-    "LivePamdp",
-    "PamdpToMdp",
-    "PamdpToMdpView",
-    "ParameterView",
-    "make_views",
-]
+_LAZY = {
+    name: "pamdp.wrappers.views"
+    for name in ("DiscreteView", "LivePamdp", "PamdpToMdpView", "ParameterView", "make_views")
+}
+
+__all__ = ["GoalObservationWrapper", "PamdpToMdp", "SharedParameters", *_LAZY]
+
+
+def __getattr__(name: str) -> Any:
+    if name in _LAZY:
+        return getattr(importlib.import_module(_LAZY[name]), name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
