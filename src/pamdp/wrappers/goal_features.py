@@ -1,0 +1,92 @@
+"""The 17-feature observation of Robot Soccer Goal used by the published P-DQN / MP-DQN agents."""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+from gymnasium import spaces
+
+from pamdp.envs.goal import GOAL_WIDTH, HALF_GOAL_WIDTH, HIGH, LOW, PITCH_LENGTH
+
+_GOAL_LOW = LOW.astype(np.float32)
+_GOAL_HIGH = HIGH.astype(np.float32)
+
+
+class GoalObservationWrapper(gym.ObservationWrapper):
+    """Append three keeper features to the 14-dimensional ``Goal-v0`` observation.
+
+    With the ball at ``b = (s[10], s[11])`` and the goalie at ``q = (s[5], s[6])`` of the
+    unscaled observation ``s``, the features are
+
+    - ``s[14], s[15]``: the unit vector ``(b - q) / ||b - q||`` from the goalie to the ball (NaN
+      if they coincide);
+    - ``s[16]``: where the line through the goalie and the ball crosses the goal line
+      ``x = 20``, clipped to ``[-7.01, 14.02]``. If the line is vertical it is ``-7.01`` when the
+      goalie is below the ball and ``+7.01`` otherwise.
+
+    The upper clip bound is the full goal width, 14.02, as in the MP-DQN code (a "fixed" variant
+    elsewhere uses 7.01). The observation space is ``Box([LOW, -1, -1, -7.01], [HIGH, 1, 1,
+    14.02])`` in float32, where ``LOW`` and ``HIGH`` are the bounds of ``Goal-v0``; it is sized
+    statically. The features are computed in float64 from the wrapped environment's float32
+    observation, which is not clipped, so like it they can leave the declared bounds.
+
+    Example::
+
+        >>> import gymnasium as gym
+        >>> import pamdp
+        >>> from pamdp.wrappers.goal_features import GoalObservationWrapper
+        >>> env = GoalObservationWrapper(gym.make("Goal-v0"))
+        >>> obs, info = env.reset(seed=0)
+        >>> obs.shape, obs.dtype
+        ((17,), dtype('float32'))
+
+    :param env: an environment with the 14-dimensional ``Goal-v0`` observation space.
+    :raises TypeError: if ``env`` has a different observation space.
+    """
+
+    def __init__(self, env: gym.Env) -> None:
+        space = env.observation_space
+        if not (
+            isinstance(space, spaces.Box)
+            and space.shape == (14,)
+            and np.array_equal(space.low, _GOAL_LOW)
+            and np.array_equal(space.high, _GOAL_HIGH)
+        ):
+            raise TypeError(
+                "GoalObservationWrapper needs the 14-dimensional Goal-v0 observation space "
+                f"Box(LOW, HIGH, (14,), float32) (unscaled); got {space}"
+            )
+        super().__init__(env)
+        self.observation_space = spaces.Box(
+            np.concatenate([LOW, [-1.0, -1.0, -HALF_GOAL_WIDTH]]).astype(np.float32),
+            np.concatenate([HIGH, [1.0, 1.0, GOAL_WIDTH]]).astype(np.float32),
+            dtype=np.float32,
+        )
+
+    def observation(self, observation: Any) -> np.ndarray:
+        """The 17 features of a 14-dimensional observation.
+
+        :param observation: a ``Goal-v0`` observation.
+        :return: the observation followed by the three keeper features, as float32.
+        """
+        state = np.asarray(observation, dtype=np.float64)
+        qx, qy, bx, by = state[[5, 6, 10, 11]].tolist()
+        dx, dy = bx - qx, by - qy
+        norm = math.sqrt(dx * dx + dy * dy)
+        if norm == 0.0:
+            direction_x = direction_y = math.nan
+        else:
+            direction_x, direction_y = dx / norm, dy / norm
+        if qx == bx:
+            projection = -HALF_GOAL_WIDTH if qy < by else HALF_GOAL_WIDTH
+        else:
+            g = (qy - by) / (qx - bx)
+            c = by - g * bx
+            projection = min(max(g * PITCH_LENGTH / 2 + c, -HALF_GOAL_WIDTH), GOAL_WIDTH)
+        features = np.empty(17, dtype=np.float32)
+        features[:14] = state
+        features[14:] = (direction_x, direction_y, projection)
+        return features
