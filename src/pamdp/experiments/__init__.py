@@ -1,0 +1,1 @@
+"""Experiment tooling: the Hydra training app, sweeps and ``pamdp report``."""
