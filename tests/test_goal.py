@@ -125,6 +125,7 @@ def test_replays_reference_trace(trace: dict[str, Any] | None) -> None:
         assert len(split_frames(stub.calls)) == info["steps"], f"{where}: draws per frame"
     assert n_steps == trace["n_steps"]
     assert terminated, "the trace ends where the original's episode ended"
+    assert info["is_success"] is bool(trace["scored"])
     reference.assert_close(episode_return, trace["return"], "episode return")
 
 
@@ -288,7 +289,7 @@ def test_time_limit_step_is_terminal_and_free() -> None:
     stub.reset_counts()
     obs, reward, terminated, truncated, info = env.step(action)
     assert (terminated, truncated) == (True, False)
-    assert info == {"steps": 0, "time_limit": True}
+    assert info == {"steps": 0, "time_limit": True, "is_success": False}
     assert stub.draws() == [0, 0, 0]
     np.testing.assert_array_equal(env.unwrapped.state_vector(), state)
     assert obs.tobytes() == state.astype(np.float32).tobytes()

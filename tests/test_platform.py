@@ -102,6 +102,7 @@ def test_replays_reference_trace(trace: dict[str, Any] | None) -> None:
     assert n_steps == trace["n_steps"]
     # The trace ends where the original's episode ended.
     assert terminated or (truncated and trace["truncated"])
+    assert info["is_success"] is bool(trace["reached_right_edge"])
 
 
 class ScriptedNormal(reference.StubGenerator):

@@ -222,6 +222,7 @@ class GoalEnv(gym.Env):
     ``-distance``: the 100-step limit is part of the task (a terminal payoff standing for the
     final outcome), not a truncation, so ``truncated`` is always ``False`` and
     ``info["time_limit"]`` is ``True`` on that step for users who prefer truncation semantics.
+    ``info["is_success"]`` says whether the step scored (the ball is in the net).
     ``info["steps"]`` is the number of frames simulated by the step (0 at reset and on the
     time-limit step). Stepping on after the end continues the simulation, as in the original.
 
@@ -335,7 +336,7 @@ class GoalEnv(gym.Env):
                 reward,
                 True,
                 False,
-                {"steps": 0, "time_limit": True},
+                {"steps": 0, "time_limit": True, "is_success": False},
             )
         frames, reward, terminated = self._simulate(kick, target_x, target_y)
         if self.render_mode == "human":
@@ -345,7 +346,7 @@ class GoalEnv(gym.Env):
             reward,
             terminated,
             False,
-            {"steps": frames, "time_limit": False},
+            {"steps": frames, "time_limit": False, "is_success": terminated and reward > 0.0},
         )
 
     def render(self) -> np.ndarray | None:

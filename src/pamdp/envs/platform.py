@@ -161,7 +161,8 @@ class PlatformEnv(gym.Env):
     enemy, or reaches the right edge x = 1035 (even in mid-air). The environment itself never
     truncates; ``gym.make("Platform-v0")`` adds the original's 200-step ``TimeLimit``.
 
-    **Info**: ``info["frames"]``, the number of simulator frames of the step (0 after reset).
+    **Info**: ``info["frames"]``, the number of simulator frames of the step (0 after reset);
+    ``info["is_success"]``, whether the player has reached the right edge (the goal).
 
     **Randomness**: every draw goes through ``self.np_random.normal`` as in the original (two
     per frame, one more on a take-off frame); ``reset`` itself is deterministic.
@@ -434,7 +435,8 @@ class PlatformEnv(gym.Env):
         self._e1, self._d1, self._e2, self._d2 = e1, d1, e2, d2
         if self.render_mode == "human":
             self.render()
-        return self._observation(), reward, terminal, False, {"frames": frames}
+        info = {"frames": frames, "is_success": x >= RIGHT_BOUND}
+        return self._observation(), reward, terminal, False, info
 
     def _features(self) -> list[float]:
         """The scaled observation as Python floats (float64)."""
