@@ -19,6 +19,7 @@ import stable_baselines3
 from stable_baselines3.common.base_class import BaseAlgorithm
 from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.monitor import Monitor
+from stable_baselines3.common.type_aliases import TrainFrequencyUnit
 from stable_baselines3.common.utils import configure_logger
 from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecEnv
 
@@ -59,9 +60,9 @@ class HybridPolicy:
     :param n_envs: number of environment copies stepped in parallel.
     :param vec_env_cls: ``DummyVecEnv`` (default) or ``SubprocVecEnv``.
     :param cycle_steps: PAMDP steps each agent takes per turn: one number for both or
-        ``(discrete, continuous)``; their ratio is the split of the budget. On-policy agents'
-        turns are rounded up to whole rollouts (``n_steps · n_envs``). Default: about
-        1000 each, rounded up to whole rollouts.
+        ``(discrete, continuous)``; their ratio is the split of the budget. Turns are rounded
+        up to whole rollouts (``n_steps · n_envs`` on-policy, ``train_freq · n_envs``
+        off-policy), so that no turn overshoots. Default: about 1000 each.
     :param include_action: whether the continuous agent observes the one-hot of ``k``.
     :param stochastic_partner: whether the partner explores (``predict(deterministic=False)``)
         while the other agent learns. By default the partner acts greedily, so each agent
@@ -168,8 +169,14 @@ class HybridPolicy:
         return turns
 
     def _rollout_size(self, role: Role) -> int:
+        """The PAMDP steps one ``collect_rollouts`` call of ``role``'s model takes."""
         model = self.models[role]
-        return model.n_steps * self.n_envs if is_on_policy(type(model)) else self.n_envs
+        if is_on_policy(type(model)):
+            return model.n_steps * self.n_envs
+        train_freq = model.train_freq
+        if train_freq.unit == TrainFrequencyUnit.STEP:
+            return train_freq.frequency * self.n_envs
+        return self.n_envs  # episode-based training: turns end at the first episode boundary
 
     # --- training -------------------------------------------------------------------------
     @property
@@ -550,6 +557,8 @@ def _make_venv(
 
     def make(rank: int) -> Callable[[], gym.Env]:
         def build() -> gym.Env:
+            # In a subprocess worker, importing pamdp registers its environments there too.
+            importlib.import_module("pamdp")
             env = gym.make(factory) if isinstance(factory, str) else factory()
             path = None if monitor_dir is None else str(Path(monitor_dir) / str(rank))
             if path is not None:

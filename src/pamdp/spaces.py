@@ -184,12 +184,13 @@ class ParameterLayout:
         in the environment's bounds."""
         return int(k), self.split(flat_env_params)
 
-    def check_finite(self, k: int, flat_env_params: np.ndarray, source: str) -> None:
+    def check_finite(self, k: int, flat_params: np.ndarray, source: str) -> None:
         """Raise ``ValueError`` if the parameters of action ``k`` are not all finite.
 
+        :param flat_params: a flat parameter vector (in any units).
         :param source: who produced the parameters, named in the message.
         """
-        chosen = np.asarray(flat_env_params)[self.slices[k]]
+        chosen = np.asarray(flat_params)[self.slices[k]]
         if not np.all(np.isfinite(chosen)):
             raise ValueError(
                 f"{source} produced non-finite parameters {chosen.tolist()} for action {k}."

@@ -57,11 +57,11 @@ class LivePamdp:
         if self.state is None:
             raise RuntimeError("The PAMDP environments have not been reset yet.")
         layout = self.layout
-        env_params = layout.to_env(normalized_params)
-        actions = []
-        for k, theta in zip(ks, env_params):
+        for k, theta in zip(ks, normalized_params):
             layout.check_finite(int(k), theta, source)
-            actions.append(layout.action(int(k), theta))
+        actions = [
+            layout.action(int(k), theta) for k, theta in zip(ks, layout.to_env(normalized_params))
+        ]
         obs, rewards, dones, infos = self.venv.step(actions)
         self.state = np.asarray(obs)
         self.episode_starts = np.asarray(dones, dtype=bool)

@@ -1,0 +1,335 @@
+"""HybridPolicy: learning, hand-over, whole-run schedules, persistence and bad input."""
+
+from __future__ import annotations
+
+import zipfile
+from typing import ClassVar
+
+import gymnasium as gym
+import numpy as np
+import pytest
+from stable_baselines3 import DQN, SAC
+
+import pamdp
+from pamdp.envs.bandit import ContextualBanditEnv
+
+BANDIT = "PamdpBandit-v0"
+OPTIMUM = ContextualBanditEnv.optimal_return
+
+# Small budgets need a few non-default settings; the library itself uses SB3's defaults.
+FAST = {
+    "dqn": ("dqn", {"learning_starts": 50, "buffer_size": 5_000}),
+    "qrdqn": ("qrdqn", {"learning_starts": 50, "buffer_size": 5_000}),
+    "ppo": ("ppo", {"n_steps": 64, "batch_size": 32}),
+    "a2c": ("a2c", {}),
+    "sac": ("sac", {"learning_starts": 50, "buffer_size": 5_000}),
+    "td3": ("td3", {"learning_starts": 50, "buffer_size": 5_000}),
+    "ddpg": ("ddpg", {"learning_starts": 50, "buffer_size": 5_000}),
+    "tqc": ("tqc", {"learning_starts": 50, "buffer_size": 5_000}),
+    "crossq": ("crossq", {"learning_starts": 50, "buffer_size": 5_000}),
+}
+PAPER_PAIRS = [(d, c) for d in ("dqn", "ppo", "a2c") for c in ("sac", "td3", "ddpg", "ppo", "a2c")]
+
+
+def best_and_final(agent: pamdp.HybridPolicy) -> tuple[float, float]:
+    returns = [evaluation.mean_return for _, evaluation in agent.eval_history]
+    return max(returns), returns[-1]
+
+
+# --- learning ---------------------------------------------------------------------------------
+@pytest.mark.slow
+def test_dqn_sac_learns_the_contextual_bandit():
+    agent = pamdp.HybridPolicy(
+        BANDIT,
+        discrete=("dqn", {"learning_starts": 100, "target_update_interval": 100,
+                          "exploration_fraction": 0.3, "train_freq": 1}),
+        continuous=("sac", {"learning_starts": 100, "ent_coef": "auto_0.05"}),
+        cycle_steps=250,
+        seed=0,
+    )
+    agent.learn(3_000, eval_env=BANDIT, eval_freq=1_000, n_eval_episodes=200)
+    best, final = best_and_final(agent)
+    assert best >= 0.9 * OPTIMUM, agent.eval_history
+    assert final >= 0.85 * OPTIMUM
+
+
+@pytest.mark.slow
+def test_ppo_ppo_learns_the_contextual_bandit():
+    agent = pamdp.HybridPolicy(
+        BANDIT,
+        discrete=("ppo", {"n_steps": 128, "batch_size": 64}),
+        continuous=("ppo", {"n_steps": 128, "batch_size": 64,
+                            "policy_kwargs": {"log_std_init": -1.0}}),
+        cycle_steps=2048,
+        seed=0,
+    )
+    agent.learn(12_000, eval_env=BANDIT, eval_freq=2_000, n_eval_episodes=200)
+    best, final = best_and_final(agent)
+    assert best >= 0.9 * OPTIMUM, agent.eval_history
+    assert final >= 0.85 * OPTIMUM
+
+
+# --- every pair of the paper runs, saves and loads ---------------------------------------------
+@pytest.mark.slow
+@pytest.mark.parametrize("env_id", ["Platform-v0", "Goal-v0"])
+@pytest.mark.parametrize(("discrete", "continuous"), PAPER_PAIRS)
+def test_every_paper_pair_trains_saves_and_loads(env_id, discrete, continuous, tmp_path):
+    agent = pamdp.HybridPolicy(env_id, FAST[discrete], FAST[continuous], cycle_steps=64, seed=1)
+    agent.learn(200)
+    assert 200 <= agent.num_timesteps < 200 + 64
+    obs = np.stack([gym.make(env_id).reset(seed=s)[0] for s in range(5)])
+    before = agent.predict(obs)[0]
+    agent.save(tmp_path / "agent.zip")
+    loaded = pamdp.HybridPolicy.load(tmp_path / "agent.zip", env=env_id)
+    assert_same_actions(loaded.predict(obs)[0], before)
+    env = gym.make(env_id)
+    for k, params in before:
+        assert env.action_space.contains((k, params))
+    loaded.learn(100)  # and it can go on training
+
+
+@pytest.mark.parametrize(("discrete", "continuous"), [("qrdqn", "tqc"), ("dqn", "crossq")])
+def test_sb3_contrib_algorithms_by_name(discrete, continuous):
+    pytest.importorskip("sb3_contrib")
+    agent = pamdp.HybridPolicy(BANDIT, FAST[discrete], FAST[continuous], cycle_steps=30, seed=0)
+    agent.learn(120)
+    assert agent.num_timesteps == 120
+
+
+def assert_same_actions(actual, expected):
+    assert len(actual) == len(expected)
+    for (k1, p1), (k2, p2) in zip(actual, expected):
+        assert k1 == k2
+        for a, b in zip(p1, p2):
+            np.testing.assert_array_equal(a, b)
+
+
+# --- hand-over: each model stores exactly the environment's transitions -------------------------
+class StepLog(gym.Wrapper):
+    """Records every PAMDP transition and reset of the environment it wraps."""
+
+    steps: ClassVar[list] = []
+    resets: ClassVar[int] = 0
+
+    def reset(self, **kwargs):
+        obs, info = self.env.reset(**kwargs)
+        StepLog.resets += 1
+        self._obs = obs
+        return obs, info
+
+    def step(self, action):
+        obs, reward, terminated, truncated, info = self.env.step(action)
+        StepLog.steps.append((self._obs, action, reward, obs, terminated or truncated))
+        self._obs = obs
+        return obs, reward, terminated, truncated, info
+
+
+def test_hand_over_stores_exactly_the_environment_sequence():
+    StepLog.steps, StepLog.resets = [], 0
+    turns = (7, 5)  # DQN's turn becomes 8 (train_freq 4); neither is a multiple of 3 steps
+    agent = pamdp.HybridPolicy(
+        lambda: StepLog(gym.make(BANDIT)),
+        discrete=("dqn", {"learning_starts": 1_000}),
+        continuous=("sac", {"learning_starts": 1_000}),
+        cycle_steps=turns,
+        stochastic_partner=True,
+        seed=0,
+    )
+    agent.learn(60)
+    assert len(StepLog.steps) == 60
+    episodes = sum(done for *_, done in StepLog.steps)
+    assert StepLog.resets == 1 + episodes, "a hand-over must never reset the environment"
+
+    d_turn, c_turn = agent.cycle_steps["discrete"], agent.cycle_steps["continuous"]
+    assert (d_turn, c_turn) == (8, 5)
+    owner = [("discrete", "continuous")[(t % (d_turn + c_turn)) >= d_turn] for t in range(60)]
+    layout = agent.layout
+    for role, model in agent.models.items():
+        mine = [s for s, who in zip(StepLog.steps, owner) if who == role]
+        buffer = model.replay_buffer
+        assert buffer.size() == len(mine)
+        for i, (obs, (k, params), reward, next_obs, done) in enumerate(mine):
+            stored_obs = buffer.observations[i, 0]
+            np.testing.assert_array_equal(stored_obs[:3], obs)
+            np.testing.assert_array_equal(buffer.next_observations[i, 0][:3], next_obs)
+            assert buffer.rewards[i, 0] == pytest.approx(reward, rel=1e-6)
+            assert bool(buffer.dones[i, 0]) == done
+            if role == "discrete":
+                assert buffer.actions[i, 0, 0] == k
+            else:
+                np.testing.assert_array_equal(stored_obs[3:], np.eye(3)[k])
+                sent = layout.to_normalized(layout.join(params))[layout.slices[k]]
+                np.testing.assert_allclose(buffer.actions[i, 0][layout.slices[k]], sent,
+                                           atol=1e-5)
+
+
+# --- schedules progress over the whole run ------------------------------------------------------
+def test_exploration_and_learning_rate_schedules_run_over_the_whole_learn_call():
+    seen = []
+    agent = pamdp.HybridPolicy(
+        BANDIT,
+        discrete=("dqn", {"exploration_fraction": 1.0, "exploration_initial_eps": 1.0,
+                          "exploration_final_eps": 0.0, "learning_starts": 10}),
+        continuous=("ppo", {"n_steps": 50, "batch_size": 50, "n_epochs": 1,
+                            "learning_rate": lambda progress: 1e-3 * progress}),
+        cycle_steps=(100, 100),
+        seed=0,
+    )
+
+    def record(policy, timesteps, evaluation):
+        dqn, ppo = policy.discrete_model, policy.continuous_model
+        lr = ppo.policy.optimizer.param_groups[0]["lr"]
+        seen.append((dqn.num_timesteps, dqn.exploration_rate, ppo.num_timesteps, lr))
+
+    agent.learn(2_000, eval_env=BANDIT, eval_freq=200, n_eval_episodes=1, callback=record)
+    share = 1_000  # each agent's share of the budget
+    assert len(seen) >= 8
+    for dqn_steps, epsilon, ppo_steps, lr in seen[1:]:
+        assert epsilon == pytest.approx(1.0 - dqn_steps / share, abs=2e-3)
+        if ppo_steps:  # the optimiser's rate was set from the progress at the last update
+            assert 1e-3 * (1 - ppo_steps / share) <= lr + 1e-12
+            assert lr <= 1e-3 * (1 - (ppo_steps - 50) / share) + 1e-12
+    assert agent.discrete_model.exploration_rate == pytest.approx(0.0, abs=2e-3)
+
+
+def test_budgets_are_pamdp_steps_of_both_agents_together():
+    agent = pamdp.HybridPolicy(BANDIT, FAST["dqn"], FAST["sac"], cycle_steps=(32, 8), seed=0)
+    agent.learn(200)
+    assert agent.num_timesteps == 200
+    assert agent.discrete_model.num_timesteps == 160
+    assert agent.continuous_model.num_timesteps == 40
+
+    on_policy = pamdp.HybridPolicy(BANDIT, FAST["ppo"], FAST["ppo"], cycle_steps=100, seed=0)
+    assert on_policy.cycle_steps == {"discrete": 128, "continuous": 128}  # whole rollouts
+    on_policy.learn(300)
+    assert 300 <= on_policy.num_timesteps < 300 + 64
+
+
+def test_same_seed_gives_the_same_training_curve():
+    def curve(seed):
+        agent = pamdp.HybridPolicy(BANDIT, FAST["dqn"], FAST["sac"], cycle_steps=50, seed=seed)
+        agent.learn(250, eval_env=BANDIT, eval_freq=100, n_eval_episodes=5)
+        return [(t, e.returns.tolist()) for t, e in agent.eval_history]
+
+    assert curve(3) == curve(3)
+    assert curve(3) != curve(4)
+
+
+# --- acting, evaluation, logs and persistence ---------------------------------------------------
+def test_predict_single_and_batch_and_evaluate():
+    agent = pamdp.HybridPolicy("Platform-v0", FAST["dqn"], FAST["sac"], seed=0)
+    env = gym.make("Platform-v0")
+    obs, _ = env.reset(seed=0)
+    action, state = agent.predict(obs)
+    assert state is None and env.action_space.contains(action)
+    batch, _ = agent.predict(np.stack([obs, obs]))
+    assert len(batch) == 2 and batch[0][0] == action[0]
+    mean, std = agent.evaluate(env, n_episodes=3)
+    result = agent.evaluate_episodes(env, n_episodes=3)
+    assert result.returns.shape == (3,) and np.isfinite(mean) and std >= 0
+    assert 0.0 <= result.success_rate <= 1.0  # Platform reports is_success
+
+
+def test_evaluation_log_best_model_tensorboard_and_monitor_files(tmp_path):
+    agent = pamdp.HybridPolicy(
+        BANDIT, FAST["dqn"], FAST["sac"], cycle_steps=50, seed=0,
+        tensorboard_log=str(tmp_path / "tb"), monitor_dir=str(tmp_path / "monitor"),
+    )
+    agent.learn(300, eval_env=BANDIT, eval_freq=100, n_eval_episodes=4,
+                eval_log_path=str(tmp_path), progress_bar=True)
+    lines = (tmp_path / "eval.csv").read_text().splitlines()
+    assert lines[0].startswith("timesteps,mean_return,std_return,success_rate")
+    assert [int(line.split(",")[0]) for line in lines[1:]] == [0, 100, 200, 300]
+    best = max(float(line.split(",")[1]) for line in lines[1:])
+    reloaded = pamdp.HybridPolicy.load(tmp_path / "best_model.zip", env=BANDIT)
+    assert isinstance(reloaded.discrete_model, DQN)
+    assert best == max(e.mean_return for _, e in agent.eval_history)
+    runs = sorted(p.name for p in (tmp_path / "tb").iterdir())
+    assert runs == ["continuous_SAC_1", "discrete_DQN_1"]
+    assert all(any(p.glob("events.out.tfevents*")) for p in (tmp_path / "tb").iterdir())
+    monitor = (tmp_path / "monitor" / "0.monitor.csv").read_text().splitlines()
+    assert len(monitor) - 2 == 100  # 300 PAMDP steps = 100 episodes of 3 steps, logged once
+
+
+def test_save_load_round_trip_gives_identical_predictions(tmp_path):
+    agent = pamdp.HybridPolicy(BANDIT, FAST["ppo"], FAST["td3"], cycle_steps=64, seed=0)
+    agent.learn(256)
+    obs = np.random.default_rng(0).uniform(-1, 1, (16, 3)).astype(np.float32)
+    agent.save(tmp_path / "pair")  # the .zip suffix is added
+    for env in (BANDIT, None):
+        loaded = pamdp.HybridPolicy.load(tmp_path / "pair.zip", env=env)
+        assert_same_actions(loaded.predict(obs)[0], agent.predict(obs)[0])
+
+
+# --- bad input -----------------------------------------------------------------------------------
+def test_a_non_pamdp_environment_is_refused():
+    with pytest.raises(TypeError, match="PAMDP action space"):
+        pamdp.HybridPolicy("CartPole-v1")
+
+
+@pytest.mark.parametrize(
+    ("discrete", "continuous", "error", "message"),
+    [
+        ("sac", "sac", TypeError, "SAC cannot be the discrete agent"),
+        ("dqn", "dqn", TypeError, "DQN cannot be the continuous agent"),
+        ("dqn", "nope", ValueError, "Unknown algorithm 'nope'"),
+        (("dqn", {"not_a_kwarg": 1}), "sac", TypeError, "Invalid arguments for the discrete"),
+        (("dqn", "kwargs"), "sac", TypeError, "must be \\(class or name, kwargs dict\\)"),
+        (42, "sac", TypeError, "must be a Stable-Baselines3 algorithm class"),
+    ],
+)
+def test_bad_algorithms_are_refused_clearly(discrete, continuous, error, message):
+    with pytest.raises(error, match=message):
+        pamdp.HybridPolicy(BANDIT, discrete, continuous)
+
+
+def test_an_unregistered_algorithm_that_cannot_act_in_the_view_is_refused():
+    class MySAC(SAC):
+        pass
+
+    with pytest.raises(TypeError, match="cannot be the discrete agent"):
+        pamdp.HybridPolicy(BANDIT, discrete=MySAC)
+
+
+def test_nan_parameters_from_the_continuous_agent_stop_training_with_a_clear_error():
+    agent = pamdp.HybridPolicy(BANDIT, FAST["dqn"], FAST["sac"], cycle_steps=20, seed=0)
+    agent.continuous_model.predict = lambda obs, **kw: (np.full((len(obs), 2), np.nan), None)
+    with pytest.raises(ValueError, match="continuous partner produced non-finite"):
+        agent.learn(100)
+
+
+@pytest.fixture
+def checkpoint(tmp_path):
+    agent = pamdp.HybridPolicy(BANDIT, FAST["dqn"], FAST["sac"], seed=0)
+    agent.save(tmp_path / "good.zip")
+    return tmp_path / "good.zip"
+
+
+def test_corrupted_and_mismatched_checkpoints_are_refused(checkpoint, tmp_path):
+    garbage = tmp_path / "garbage.zip"
+    garbage.write_bytes(b"not a zip at all")
+    with pytest.raises(ValueError, match="corrupted or not a pamdp checkpoint"):
+        pamdp.HybridPolicy.load(garbage)
+
+    truncated = tmp_path / "truncated.zip"
+    truncated.write_bytes(checkpoint.read_bytes()[: checkpoint.stat().st_size // 2])
+    with pytest.raises(ValueError, match="corrupted"):
+        pamdp.HybridPolicy.load(truncated)
+
+    foreign = tmp_path / "foreign.zip"
+    with zipfile.ZipFile(foreign, "w") as archive:
+        archive.writestr("data", "{}")
+    with pytest.raises(ValueError, match="not a pamdp HybridPolicy checkpoint"):
+        pamdp.HybridPolicy.load(foreign)
+
+    damaged = tmp_path / "damaged.zip"
+    with zipfile.ZipFile(checkpoint) as src, zipfile.ZipFile(damaged, "w") as dst:
+        for name in src.namelist():
+            data = src.read(name)
+            dst.writestr(name, data[:100] if name == "continuous.zip" else data)
+    with pytest.raises(ValueError, match="Cannot load the continuous agent"):
+        pamdp.HybridPolicy.load(damaged, env=BANDIT)
+
+    with pytest.raises(ValueError, match="was trained on actions"):
+        pamdp.HybridPolicy.load(checkpoint, env="Platform-v0")
+    assert checkpoint.exists(), "a failed load must not touch the checkpoint"
