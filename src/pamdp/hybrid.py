@@ -623,12 +623,7 @@ def _check_same_problem(
     layout: ParameterLayout,
     observation_space: gym.Space,
 ) -> None:
-    same_layout = (
-        saved.shapes == layout.shapes
-        and np.allclose(saved.low, layout.low)
-        and np.allclose(saved.high, layout.high)
-    )
-    if not same_layout:
+    if saved != layout:
         raise ValueError(
             f"{path} was trained on actions {saved.describe()}, but the environment has "
             f"{layout.describe()}."

@@ -65,8 +65,9 @@ def check_pamdp_action_space(space: spaces.Space) -> ParameterLayout:
             )
         if not (np.all(np.isfinite(box.low)) and np.all(np.isfinite(box.high))):
             raise TypeError(
-                f"The parameters of action {k} have unbounded limits ({box!r}); they cannot be "
-                "normalised to [-1, 1]. Give the environment finite parameter bounds."
+                f"Expected {EXPECTED_STRUCTURE}; the parameters of action {k} have unbounded "
+                f"limits ({box!r}), which cannot be normalised to [-1, 1]. Give the environment "
+                "finite parameter bounds."
             )
     return ParameterLayout.from_boxes(parameters.spaces)
 
@@ -80,7 +81,7 @@ def is_pamdp_action_space(space: spaces.Space) -> bool:
     return True
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class ParameterLayout:
     """Where each action's parameters sit in the flat parameter vector, and their bounds.
 
@@ -106,6 +107,17 @@ class ParameterLayout:
         )
         if not self.dtypes:
             object.__setattr__(self, "dtypes", tuple(np.dtype(np.float32) for _ in self.shapes))
+
+    def __eq__(self, other: object) -> bool:
+        if not isinstance(other, ParameterLayout):
+            return NotImplemented
+        return (
+            self.shapes == other.shapes
+            and np.array_equal(self.low, other.low)
+            and np.array_equal(self.high, other.high)
+        )
+
+    __hash__ = None  # type: ignore[assignment]  # mutable numpy fields
 
     @classmethod
     def from_boxes(cls, boxes: Sequence[spaces.Box]) -> ParameterLayout:
