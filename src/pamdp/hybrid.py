@@ -7,6 +7,8 @@ import importlib
 import io
 import json
 import math
+import os
+import sys
 import time
 import zipfile
 from collections.abc import Callable
@@ -18,9 +20,10 @@ import numpy as np
 import stable_baselines3
 from stable_baselines3.common.base_class import BaseAlgorithm
 from stable_baselines3.common.callbacks import BaseCallback
+from stable_baselines3.common.logger import HumanOutputFormat, Logger, make_output_format
 from stable_baselines3.common.monitor import Monitor
 from stable_baselines3.common.type_aliases import TrainFrequencyUnit
-from stable_baselines3.common.utils import configure_logger
+from stable_baselines3.common.utils import get_latest_run_id
 from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecEnv
 
 from pamdp.algorithms import AlgorithmSpec, Role, algorithm_name, is_on_policy, resolve_algorithm
@@ -146,9 +149,7 @@ class HybridPolicy:
         )[0]
         for role in _ROLES:
             name = f"{role}_{type(self.models[role]).__name__}"
-            self.models[role].set_logger(
-                configure_logger(self.verbose, self.tensorboard_log, name, True)
-            )
+            self.models[role].set_logger(_make_logger(self.verbose, self.tensorboard_log, name))
 
     def _turn_lengths(self, cycle_steps: int | tuple[int, int] | None) -> dict[Role, int]:
         if cycle_steps is None:
@@ -518,6 +519,21 @@ def _build_model(
         raise
     except TypeError as e:
         raise TypeError(f"Invalid arguments for the {role} agent {cls.__name__}: {e}") from e
+
+
+def _make_logger(verbose: int, tensorboard_log: str | None, name: str) -> Logger:
+    """One logger per agent for its whole life: stdout if verbose, TensorBoard run ``name_N``.
+
+    (SB3's ``configure_logger`` would make a new one per ``learn`` call, i.e. per turn, and
+    create a temporary folder even when nothing is logged.)
+    """
+    formats = [HumanOutputFormat(sys.stdout)] if verbose else []
+    folder = None
+    if tensorboard_log is not None:
+        run_id = get_latest_run_id(tensorboard_log, name) + 1
+        folder = os.path.join(tensorboard_log, f"{name}_{run_id}")
+        formats.append(make_output_format("tensorboard", folder))
+    return Logger(folder, formats)
 
 
 def _make_env(env: EnvSpec) -> gym.Env:
