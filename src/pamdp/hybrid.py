@@ -123,6 +123,8 @@ class HybridPolicy:
             self.algorithm_kwargs[role] = kwargs
             self.models[role] = _build_model(cls, kwargs, self.views[role], role, seed, device)
         self.cycle_steps = self._turn_lengths(cycle_steps)
+        #: ``(timesteps, Evaluation)`` of the periodic evaluations of the last ``learn`` call.
+        self.eval_history: list[tuple[int, Evaluation]] = []
         self._connect_models()
 
     # --- construction helpers -------------------------------------------------------------
@@ -361,6 +363,7 @@ class HybridPolicy:
         """
         meta, blobs = _read_checkpoint(Path(path))
         self = cls.__new__(cls)
+        self.eval_history = []
         self.include_action = bool(meta["include_action"])
         self.stochastic_partner = bool(meta["stochastic_partner"])
         self.seed, self.verbose, self.tensorboard_log = seed, verbose, tensorboard_log
