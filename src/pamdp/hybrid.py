@@ -352,12 +352,14 @@ class HybridPolicy:
         seed: int | None = None,
         device: str = "auto",
         tensorboard_log: str | None = None,
+        monitor_dir: str | None = None,
         verbose: int = 0,
     ) -> HybridPolicy:
         """Load a policy saved by :meth:`save`.
 
         :param path: the checkpoint.
         :param env: the PAMDP to continue training in; ``None`` loads for :meth:`predict` only.
+        :param monitor_dir: where to append the ``Monitor`` CSVs of further training episodes.
         :raises ValueError: if the file is not a pamdp checkpoint, is corrupted, or was trained
             on an environment whose spaces differ from ``env``'s.
         """
@@ -374,7 +376,9 @@ class HybridPolicy:
             np.asarray(saved["high"], np.float64),
         )
         if env is not None:
-            self._connect_envs(_make_venv(env, n_envs, vec_env_cls, seed, None))
+            self._connect_envs(
+                _make_venv(env, n_envs, vec_env_cls, seed, monitor_dir, append=True)
+            )
             _check_same_problem(path, meta, saved_layout, self.layout, self.observation_space)
         else:
             self.layout = saved_layout
@@ -457,7 +461,8 @@ class _PeriodicEvaluation:
         rows = self.log.rows if self.log is not None else []
         self.last = rows[-1]["timesteps"] if rows else None
         self.best = max((row["mean_return"] for row in rows), default=-math.inf)
-        self.started = time.perf_counter()
+        # A resumed run's wall-time column carries on from the log it appends to.
+        self.started = time.perf_counter() - (rows[-1]["wall_time_s"] if rows else 0.0)
         self._seed = None if hybrid.seed is None else hybrid.seed + 10_000
         self.history: list[tuple[int, Evaluation]] = []
         self.callback = callback
@@ -555,6 +560,7 @@ def _make_venv(
     vec_env_cls: type[VecEnv] | None,
     seed: int | None,
     monitor_dir: str | None,
+    append: bool = False,
 ) -> VecEnv:
     if n_envs < 1:
         raise ValueError(f"n_envs must be at least 1, got {n_envs}.")
@@ -582,7 +588,7 @@ def _make_venv(
             path = None if monitor_dir is None else str(Path(monitor_dir) / str(rank))
             if path is not None:
                 Path(monitor_dir).mkdir(parents=True, exist_ok=True)
-            return Monitor(env, filename=path)
+            return Monitor(env, filename=path, override_existing=not append)
 
         return build
 

@@ -1,0 +1,92 @@
+"""Sweep bookkeeping: which runs a multirun launched, and the report at its end.
+
+Jobs of a sweep may run in other processes or on other machines (joblib, Slurm, Ray), so
+they report through files: :class:`SweepSummary` writes a fresh token into the sweep directory
+when the multirun starts, every job writes a marker ``.pamdp_job.json`` with that token and its
+outcome into its run directory, and at the end the callback collects the markers carrying the
+token. Runs of earlier sweeps in the same directory are thereby told apart without relying on
+clocks. Only one sweep should run in a sweep directory at a time.
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+import uuid
+from pathlib import Path
+from typing import Any
+
+from hydra.experimental.callback import Callback
+from omegaconf import DictConfig
+
+from pamdp.evaluation import atomic_write_text
+
+TOKEN_FILE = ".pamdp_sweep"
+MARKER_FILE = ".pamdp_job.json"
+#: Above this many runs the end-of-sweep table is left to ``pamdp report``.
+MAX_TABLE_ROWS = 50
+
+
+def read_sweep_token(sweep_dir: Path) -> str | None:
+    """The token of the multirun currently writing to ``sweep_dir``, if any."""
+    try:
+        return (sweep_dir / TOKEN_FILE).read_text(encoding="utf-8").strip() or None
+    except OSError:
+        return None
+
+
+def write_job_marker(run_dir: Path, token: str | None, status: str, error: str | None) -> None:
+    """Record how a job ended (``finished``, ``skipped`` or ``failed``) for its sweep."""
+    marker = {"sweep": token, "status": status, "error": error}
+    atomic_write_text(run_dir / MARKER_FILE, json.dumps(marker) + "\n")
+
+
+def sweep_jobs(sweep_dir: Path, token: str) -> list[tuple[Path, dict[str, Any]]]:
+    """``(run directory, marker)`` of every job of the sweep with ``token``, sorted by path."""
+    jobs = []
+    for path in sorted(sweep_dir.rglob(MARKER_FILE)):
+        try:
+            marker = json.loads(path.read_text(encoding="utf-8"))
+        except (OSError, ValueError):
+            continue
+        if isinstance(marker, dict) and marker.get("sweep") == token:
+            jobs.append((path.parent, marker))
+    return jobs
+
+
+class SweepSummary(Callback):
+    """At the end of a multirun, print the runs' results and which runs failed; a failure
+    makes ``pamdp train`` exit with status 1."""
+
+    def __init__(self) -> None:
+        self.token: str | None = None
+
+    def on_multirun_start(self, config: DictConfig, **kwargs: Any) -> None:
+        sweep_dir = Path(config.hydra.sweep.dir)
+        sweep_dir.mkdir(parents=True, exist_ok=True)
+        self.token = uuid.uuid4().hex
+        atomic_write_text(sweep_dir / TOKEN_FILE, self.token + "\n")
+
+    def on_multirun_end(self, config: DictConfig, **kwargs: Any) -> None:
+        from pamdp.experiments.train import FAILED_RUNS, read_json, results_table
+
+        if self.token is None:
+            return
+        sweep_dir = Path(config.hydra.sweep.dir)
+        jobs = sweep_jobs(sweep_dir, self.token)
+        summaries = [read_json(run_dir / "summary.json") or {} for run_dir, _ in jobs]
+        failed = [(run_dir, m) for run_dir, m in jobs if m.get("status") == "failed"]
+        skipped = sum(m.get("status") == "skipped" for _, m in jobs)
+        if 0 < len(jobs) <= MAX_TABLE_ROWS:
+            print(results_table(summaries))
+        print(
+            f"Sweep {sweep_dir}: {len(jobs)} runs, {len(jobs) - len(failed) - skipped} trained, "
+            f"{skipped} skipped (finished before), {len(failed)} failed."
+        )
+        if len(jobs) > MAX_TABLE_ROWS:
+            print(f"Tables: pamdp report {sweep_dir}")
+        if failed:
+            print("Failed runs (re-run the same command to retry them):", file=sys.stderr)
+            for run_dir, marker in failed:
+                print(f"  {run_dir}: {marker.get('error')}", file=sys.stderr)
+                FAILED_RUNS.append(f"{run_dir}: {marker.get('error')}")

@@ -1,0 +1,70 @@
+# `pamdp train`: one run, or with -m a sweep of runs (one per combination of the values).
+#
+#   pamdp train                                          # the default: hybrid PPO-PPO on Platform
+#   pamdp train env=goal discrete=dqn continuous=sac seed=3 total_timesteps=200000
+#   pamdp train +discrete.kwargs.learning_rate=3e-4      # any SB3 constructor argument
+#   pamdp train -m discrete=dqn,ppo continuous=sac,td3 seed='range(5)'
+#   pamdp train -m +experiment=paper_platform            # the paper's whole grid
+#
+# Every top-level key is checked against the schema `TrainConfig` (pamdp.experiments.train):
+# unknown keys and ill-typed values are rejected before anything runs.
+defaults:
+  - train_schema
+  - env: platform
+  - algo: hybrid
+  # PPO-PPO: of the pairs measured with SB3 defaults on Platform it gets furthest in the
+  # default budget (mean return 0.88-0.91 in 4-5 min; SAC/TD3 pairs reach about 0.44 at
+  # 100 steps/s). Like every pair here it has 0 % success that early: judge by the success rate.
+  - discrete: ppo
+  - continuous: ppo
+  # -m runs jobs in local processes, one per core (hydra.launcher.n_jobs=N for fewer).
+  - override hydra/launcher: joblib
+  - _self_
+
+# First level of the output directories; experiments set their own.
+name: default
+seed: 0
+# PAMDP steps of the whole run, both agents together. The default is 40 turns of each PPO
+# (2048-step rollouts): about 4 minutes on one core.
+total_timesteps: 163840
+# PAMDP steps per agent turn: null (about 1000, rounded up to whole on-policy rollouts), one
+# integer for both, or [discrete, continuous]; the ratio is how the budget is split.
+cycle_steps: null
+n_envs: 1
+# Evaluate (deterministic policy, separate environment) every eval_freq PAMDP steps, at the
+# start and at the end; each evaluation also writes the resumable checkpoint.
+eval_freq: 10000
+n_eval_episodes: 20
+device: cpu
+# torch.set_num_threads: one thread per run is fastest when runs share the cores.
+torch_threads: 1
+# Whether the continuous agent observes the one-hot of the chosen discrete action.
+include_action: true
+# Whether the partner explores while the other agent learns (default: it acts greedily).
+stochastic_partner: false
+# Also checkpoint the off-policy agents' replay buffers (large files, but a resumed SAC/DQN
+# keeps its experience instead of starting from an empty buffer).
+save_replay_buffer: false
+# SB3 verbosity of both agents.
+verbose: 0
+
+hydra:
+  run:
+    dir: runs/${name}/${env.id}/${algo.label}/seed${seed}
+  sweep:
+    # Deterministic (no time stamp), so re-running a sweep finds and resumes its runs.
+    dir: multirun/${name}
+    subdir: ${env.id}/${algo.label}/seed${seed}
+  callbacks:
+    sweep_summary:
+      _target_: pamdp.experiments.callbacks.SweepSummary
+  help:
+    app_name: pamdp train
+    header: |
+      pamdp train: train a PAMDP agent with two Stable-Baselines3 models (one run), or a sweep
+      of runs with -m. Run directories are resumable: re-running the same configuration
+      continues an interrupted run and skips a finished one.
+    footer: |
+      Launchers for -m: joblib (default, local processes), submitit_local, slurm
+      (hydra/launcher=slurm hydra.launcher.partition=NAME), ray (hydra/launcher=ray
+      +hydra.launcher.ray.init.num_cpus=N). Use --cfg job to print the composed config.

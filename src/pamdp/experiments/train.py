@@ -1,0 +1,789 @@
+"""``pamdp train``: the Hydra app that trains one run, or with ``-m`` a sweep of runs, into
+resumable run directories.
+
+A run directory holds
+
+- ``.hydra/`` -- the composed configuration (Hydra's own files);
+- ``eval.csv`` -- one row per periodic evaluation (:data:`pamdp.evaluation.EVAL_COLUMNS`);
+- ``monitor/`` -- SB3 ``Monitor`` CSVs of the PAMDP training episodes, one per environment copy;
+- ``tb/`` -- TensorBoard logs, one run per agent and session;
+- ``best_model.zip`` (best evaluation so far), ``final_model.zip`` (end of training);
+- ``checkpoint.zip`` and ``checkpoint.json`` -- the state after the latest evaluation: the
+  agent, the number of PAMDP steps, the wall time so far, the Python/NumPy/torch random states
+  and the run's configuration (and, with ``save_replay_buffer=true``, ``replay_<role>.pkl``);
+- ``summary.json`` -- the run's status and results (:func:`summarize`), read by
+  ``pamdp report``.
+
+Every file is replaced atomically (written aside, then renamed), so a killed run never leaves a
+half-written file. Running a configuration again in the same directory skips it if
+``summary.json`` says ``finished``, and otherwise continues from the checkpoint: the agent, its
+step count and schedules, the random states and the evaluation log carry on. A resumed run is
+not bit-identical to an uninterrupted one: the environments restart their episodes from the
+seed, the turn that was in flight restarts, and on-policy rollouts or (without
+``save_replay_buffer``) off-policy replay buffers collected before the checkpoint are lost; an
+on-policy agent that resumes mid-rollout collects whole rollouts again, so its run can end up to
+one rollout past ``total_timesteps``.
+
+New algorithms plug in through :data:`ALGORITHMS`: one function that builds (or restores) the
+agent, registered under the ``name`` of a YAML file in ``conf/algo/``.
+"""
+
+from __future__ import annotations
+
+import base64
+import csv
+import dataclasses
+import functools
+import io
+import json
+import logging
+import math
+import os
+import platform
+import random
+import shutil
+import sys
+import time
+import traceback
+from collections.abc import Callable, Mapping, Sequence
+from pathlib import Path
+from typing import Any, Protocol
+
+import gymnasium as gym
+import hydra
+import numpy as np
+import stable_baselines3
+import torch
+from hydra.core.config_store import ConfigStore
+from hydra.core.hydra_config import HydraConfig
+from hydra.types import RunMode
+from omegaconf import MISSING, DictConfig, OmegaConf
+
+from pamdp import __version__
+from pamdp.evaluation import EVAL_COLUMNS, EvalLog, atomic_write_text
+from pamdp.experiments import callbacks as sweep
+from pamdp.hybrid import HybridPolicy
+
+log = logging.getLogger(__name__)
+
+CHECKPOINT_FORMAT = 1
+#: Keys that change how fast a run goes but not its numbers; they may differ on resume.
+_RESUMABLE_CHANGES = frozenset({"device", "torch_threads", "verbose", "save_replay_buffer"})
+
+
+# --- configuration schema -------------------------------------------------------------------
+@dataclasses.dataclass
+class EnvConfig:
+    """The environment: a registered Gymnasium id (``"module:Id"`` imports ``module`` first)
+    and keyword arguments for ``gymnasium.make``."""
+
+    id: str = MISSING
+    kwargs: dict[str, Any] = dataclasses.field(default_factory=dict)
+
+
+@dataclasses.dataclass
+class AgentConfig:
+    """One SB3 agent of a hybrid pair: its registered name and its constructor's arguments."""
+
+    name: str = MISSING
+    kwargs: dict[str, Any] = dataclasses.field(default_factory=dict)
+
+
+@dataclasses.dataclass
+class AlgoConfig:
+    """The method: ``name`` selects the builder in :data:`ALGORITHMS`, ``label`` names the
+    method in output paths, ``kwargs`` are the method's own arguments."""
+
+    name: str = MISSING
+    label: str = MISSING
+    kwargs: dict[str, Any] = dataclasses.field(default_factory=dict)
+
+
+@dataclasses.dataclass
+class TrainConfig:
+    """The top-level keys of ``pamdp train`` (values and their meaning: ``conf/train.yaml``)."""
+
+    env: EnvConfig = MISSING
+    algo: AlgoConfig = MISSING
+    discrete: AgentConfig = MISSING
+    continuous: AgentConfig = MISSING
+    name: str = MISSING
+    seed: int = MISSING
+    total_timesteps: int = MISSING
+    cycle_steps: Any = None
+    n_envs: int = MISSING
+    eval_freq: int = MISSING
+    n_eval_episodes: int = MISSING
+    device: str = MISSING
+    torch_threads: int = MISSING
+    include_action: bool = MISSING
+    stochastic_partner: bool = MISSING
+    save_replay_buffer: bool = MISSING
+    verbose: int = MISSING
+
+
+ConfigStore.instance().store(name="train_schema", node=TrainConfig)
+
+
+class ConfigError(ValueError):
+    """A configuration value that cannot be trained with."""
+
+
+class RunDirConflict(ValueError):
+    """The run directory holds a run of a different configuration."""
+
+
+# --- algorithms -----------------------------------------------------------------------------
+class Agent(Protocol):
+    """What the runner needs from an agent (:class:`pamdp.HybridPolicy` is one)."""
+
+    @property
+    def num_timesteps(self) -> int: ...
+
+    def learn(self, total_timesteps: int, **kwargs: Any) -> Any: ...
+
+    def save(self, path: str | Path) -> None: ...
+
+    def predict(self, observation: Any, deterministic: bool = True) -> tuple[Any, Any]: ...
+
+
+@dataclasses.dataclass(frozen=True)
+class AgentContext:
+    """Everything an :class:`Algorithm` builder may use.
+
+    :param cfg: the run's configuration (:class:`TrainConfig`).
+    :param env: a function making one environment of the run, or ``None`` when the agent is
+        only loaded to act (``pamdp enjoy``).
+    :param checkpoint: a file written by the agent's ``save`` to restore from, or ``None`` to
+        build a new agent.
+    :param tensorboard_log: directory for TensorBoard logs, or ``None``.
+    :param monitor_dir: directory for the training episodes' ``Monitor`` CSVs, or ``None``.
+    """
+
+    cfg: DictConfig
+    env: Callable[[], Any] | None
+    checkpoint: Path | None
+    tensorboard_log: str | None = None
+    monitor_dir: str | None = None
+
+
+@dataclasses.dataclass(frozen=True)
+class Algorithm:
+    """A method ``pamdp train`` can run.
+
+    :param make: builds a new agent (``ctx.checkpoint is None``) or restores one; the agent's
+        ``learn`` takes :meth:`pamdp.HybridPolicy.learn`'s keyword arguments ``eval_env``,
+        ``eval_freq``, ``n_eval_episodes``, ``eval_log_path`` and ``callback``.
+    :param uses_pair: whether the method is made of the ``discrete`` and ``continuous`` agents
+        (otherwise ``summary.json`` records them as ``null``).
+    """
+
+    make: Callable[[AgentContext], Agent]
+    uses_pair: bool = False
+
+
+def _sb3_kwargs(node: Any) -> dict[str, Any]:
+    kwargs = OmegaConf.to_container(node, resolve=True) if node is not None else {}
+    # YAML has no tuples, and SB3 wants some arguments (train_freq) as tuples.
+    return {k: tuple(v) if isinstance(v, list) else v for k, v in dict(kwargs).items()}
+
+
+def make_hybrid(ctx: AgentContext) -> Agent:
+    """Build or restore a :class:`pamdp.HybridPolicy` from the run's configuration."""
+    cfg = ctx.cfg
+    if ctx.env is None:
+        return HybridPolicy.load(ctx.checkpoint, device=cfg.device)
+    common = {
+        "n_envs": cfg.n_envs,
+        "seed": cfg.seed,
+        "device": cfg.device,
+        "tensorboard_log": ctx.tensorboard_log,
+        "verbose": cfg.verbose,
+    }
+    if ctx.checkpoint is not None:
+        return HybridPolicy.load(ctx.checkpoint, env=ctx.env, monitor_dir=ctx.monitor_dir, **common)
+    cycle_steps = cfg.cycle_steps
+    if cycle_steps is not None and not isinstance(cycle_steps, int):
+        cycle_steps = tuple(cycle_steps)
+    return HybridPolicy(
+        ctx.env,
+        discrete=(cfg.discrete.name, _sb3_kwargs(cfg.discrete.kwargs)),
+        continuous=(cfg.continuous.name, _sb3_kwargs(cfg.continuous.kwargs)),
+        cycle_steps=cycle_steps,
+        include_action=cfg.include_action,
+        stochastic_partner=cfg.stochastic_partner,
+        monitor_dir=ctx.monitor_dir,
+        **common,
+    )
+
+
+#: ``algo.name`` -> how to build it. A new method is one entry here plus ``conf/algo/NAME.yaml``
+#: (with ``name: NAME``, ``label: ...`` and ``kwargs: {...}``).
+ALGORITHMS: dict[str, Algorithm] = {
+    "hybrid": Algorithm(make_hybrid, uses_pair=True),
+}
+
+
+def get_algorithm(name: str) -> Algorithm:
+    """The registered :class:`Algorithm` called ``name``.
+
+    :raises ConfigError: for an unknown name.
+    """
+    try:
+        return ALGORITHMS[name]
+    except KeyError:
+        raise ConfigError(
+            f"algo.name={name!r} is not a registered algorithm; choose one of {sorted(ALGORITHMS)}."
+        ) from None
+
+
+# --- validation -----------------------------------------------------------------------------
+def check_config(cfg: DictConfig) -> None:
+    """Reject values the schema's types let through but training cannot use.
+
+    :raises ConfigError: naming the key and the accepted values.
+    """
+    _check_keys(cfg)
+    positive = ("total_timesteps", "n_envs", "eval_freq", "n_eval_episodes", "torch_threads")
+    for key in positive:
+        if cfg[key] < 1:
+            raise ConfigError(f"{key} must be a positive integer, got {cfg[key]}.")
+    if cfg.seed < 0:
+        raise ConfigError(f"seed must be a non-negative integer, got {cfg.seed}.")
+    steps = cfg.cycle_steps
+    pair = OmegaConf.to_container(steps) if OmegaConf.is_list(steps) else None
+    valid = (
+        steps is None
+        or (isinstance(steps, int) and not isinstance(steps, bool) and steps >= 1)
+        or (
+            pair is not None
+            and len(pair) == 2
+            and all(isinstance(s, int) and not isinstance(s, bool) and s >= 1 for s in pair)
+        )
+    )
+    if not valid:
+        raise ConfigError(
+            "cycle_steps must be null, a positive integer or a pair [discrete, continuous] of "
+            f"positive integers, got {OmegaConf.to_container(steps) if pair else steps!r}."
+        )
+    get_algorithm(cfg.algo.name)
+
+
+def _check_keys(cfg: DictConfig) -> None:
+    # `+key=value` bypasses the schema's struct flag, so check the keys themselves.
+    schemas = {
+        "": TrainConfig,
+        "env": EnvConfig,
+        "algo": AlgoConfig,
+        "discrete": AgentConfig,
+        "continuous": AgentConfig,
+    }
+    for path, schema in schemas.items():
+        node = cfg[path] if path else cfg
+        names = [f.name for f in dataclasses.fields(schema)]
+        unknown = [key for key in node if key not in names]
+        if unknown:
+            where = f"{path}." if path else ""
+            raise ConfigError(
+                f"Unknown key {where}{unknown[0]}; {path or 'the top level'} has the keys "
+                f"{', '.join(names)}."
+            )
+
+
+def _fingerprint(cfg: DictConfig) -> dict[str, Any]:
+    config = OmegaConf.to_container(cfg, resolve=True)
+    return {k: v for k, v in config.items() if k not in _RESUMABLE_CHANGES}
+
+
+def _differences(old: Mapping[str, Any], new: Mapping[str, Any], prefix: str = "") -> list[str]:
+    found = []
+    for key in sorted(set(old) | set(new), key=str):
+        a, b = old.get(key, "<unset>"), new.get(key, "<unset>")
+        if isinstance(a, Mapping) and isinstance(b, Mapping):
+            found += _differences(a, b, f"{prefix}{key}.")
+        elif a != b:
+            found.append(f"{prefix}{key}: {a!r} there, {b!r} here")
+    return found
+
+
+# --- run directory --------------------------------------------------------------------------
+@dataclasses.dataclass(frozen=True)
+class RunFiles:
+    """The files of one run directory."""
+
+    root: Path
+
+    @property
+    def summary(self) -> Path:
+        return self.root / "summary.json"
+
+    @property
+    def eval_csv(self) -> Path:
+        return self.root / "eval.csv"
+
+    @property
+    def checkpoint(self) -> Path:
+        return self.root / "checkpoint.zip"
+
+    @property
+    def checkpoint_meta(self) -> Path:
+        return self.root / "checkpoint.json"
+
+    @property
+    def best_model(self) -> Path:
+        return self.root / "best_model.zip"
+
+    @property
+    def final_model(self) -> Path:
+        return self.root / "final_model.zip"
+
+    @property
+    def monitor(self) -> Path:
+        return self.root / "monitor"
+
+    @property
+    def tensorboard(self) -> Path:
+        return self.root / "tb"
+
+    @property
+    def error(self) -> Path:
+        return self.root / "error.txt"
+
+    def replay_buffer(self, role: str) -> Path:
+        return self.root / f"replay_{role}.pkl"
+
+    def clear(self) -> None:
+        """Remove what an earlier, unresumable attempt left (never Hydra's files)."""
+        for path in (
+            self.eval_csv,
+            self.best_model,
+            self.final_model,
+            self.checkpoint,
+            self.checkpoint_meta,
+            self.error,
+            *self.root.glob("replay_*.pkl"),
+        ):
+            path.unlink(missing_ok=True)
+        for directory in (self.monitor, self.tensorboard):
+            shutil.rmtree(directory, ignore_errors=True)
+
+
+def read_json(path: Path) -> dict[str, Any] | None:
+    """The JSON object in ``path``, or ``None`` if it is missing or unreadable."""
+    try:
+        value = json.loads(path.read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        return None
+    return value if isinstance(value, dict) else None
+
+
+def write_json(path: Path, value: Mapping[str, Any]) -> None:
+    """Write ``value`` as strict JSON (non-finite numbers as ``null``), atomically."""
+    atomic_write_text(path, json.dumps(_finite(value), indent=2, allow_nan=False) + "\n")
+
+
+def _finite(value: Any) -> Any:
+    if isinstance(value, float):
+        return value if math.isfinite(value) else None
+    if isinstance(value, Mapping):
+        return {k: _finite(v) for k, v in value.items()}
+    if isinstance(value, list | tuple):
+        return [_finite(v) for v in value]
+    return value
+
+
+def read_eval_rows(path: Path) -> list[dict[str, float]]:
+    """The rows of an ``eval.csv`` (none if it does not exist)."""
+    return EvalLog(path).rows if path.exists() else []
+
+
+def _truncate_eval_log(path: Path, timesteps: int) -> None:
+    """Drop evaluations after ``timesteps`` (written after the checkpoint the run resumes
+    from), so that the resumed run's evaluations follow on in order."""
+    rows = read_eval_rows(path)
+    kept = [row for row in rows if row["timesteps"] <= timesteps]
+    if len(kept) == len(rows):
+        return
+    buffer = io.StringIO()
+    writer = csv.DictWriter(buffer, fieldnames=EVAL_COLUMNS, lineterminator="\n")
+    writer.writeheader()
+    for row in kept:
+        writer.writerow({k: int(v) if k == "timesteps" else v for k, v in row.items()})
+    atomic_write_text(path, buffer.getvalue())
+
+
+def versions() -> dict[str, str]:
+    """Versions of Python and the libraries that determine a run's numbers."""
+    return {
+        "python": platform.python_version(),
+        "pamdp": __version__,
+        "stable_baselines3": stable_baselines3.__version__,
+        "torch": torch.__version__,
+        "gymnasium": gym.__version__,
+        "numpy": np.__version__,
+    }
+
+
+def summarize(
+    cfg: DictConfig,
+    status: str,
+    timesteps: int,
+    wall_time_s: float,
+    rows: Sequence[Mapping[str, float]],
+    error: str | None = None,
+) -> dict[str, Any]:
+    """The ``summary.json`` of a run.
+
+    ``best_*`` is the evaluation with the highest mean return (the earliest of ties), its
+    success rate included; ``final_*`` the last evaluation. Unknown values are ``null``.
+    """
+    uses_pair = ALGORITHMS[cfg.algo.name].uses_pair if cfg.algo.name in ALGORITHMS else True
+    best = max(rows, key=lambda r: r["mean_return"]) if rows else {}
+    final = rows[-1] if rows else {}
+    summary: dict[str, Any] = {
+        "algo": cfg.algo.name,
+        "env": cfg.env.id,
+        "discrete": cfg.discrete.name if uses_pair else None,
+        "continuous": cfg.continuous.name if uses_pair else None,
+        "seed": int(cfg.seed),
+        "status": status,
+        "total_timesteps": int(timesteps),
+        "best_mean_return": best.get("mean_return"),
+        "final_mean_return": final.get("mean_return"),
+        "best_success_rate": best.get("success_rate"),
+        "final_success_rate": final.get("success_rate"),
+        "wall_time_s": round(float(wall_time_s), 3),
+        "steps_per_s": round(timesteps / wall_time_s, 3) if wall_time_s > 0 else None,
+        "versions": versions(),
+    }
+    if error is not None:
+        summary["error"] = error
+    return summary
+
+
+# --- random states --------------------------------------------------------------------------
+# SB3 seeds (and draws from) the legacy global NumPy state, so that is the state to keep.
+def _rng_state() -> dict[str, Any]:
+    name, keys, pos, has_gauss, cached = np.random.get_state()  # noqa: NPY002
+    version, internal, gauss = random.getstate()
+    return {
+        "python": [version, list(internal), gauss],
+        "numpy": [name, keys.tolist(), int(pos), int(has_gauss), float(cached)],
+        "torch": base64.b64encode(torch.get_rng_state().numpy().tobytes()).decode("ascii"),
+    }
+
+
+def _set_rng_state(state: Mapping[str, Any]) -> None:
+    version, internal, gauss = state["python"]
+    random.setstate((version, tuple(internal), gauss))
+    name, keys, pos, has_gauss, cached = state["numpy"]
+    np.random.set_state((name, np.asarray(keys, np.uint32), pos, has_gauss, cached))  # noqa: NPY002
+    raw = bytearray(base64.b64decode(state["torch"]))
+    torch.set_rng_state(torch.frombuffer(raw, dtype=torch.uint8).clone())
+
+
+def _replay_models(agent: Agent) -> dict[str, Any]:
+    models = getattr(agent, "models", {})
+    return {r: m for r, m in models.items() if getattr(m, "replay_buffer", None) is not None}
+
+
+def _save_replay_buffers(agent: Agent, files: RunFiles) -> None:
+    for role, model in _replay_models(agent).items():
+        target = files.replay_buffer(role)
+        tmp = target.with_name(f".{target.stem}.tmp.pkl")
+        model.save_replay_buffer(tmp)
+        os.replace(tmp, target)
+
+
+def _load_replay_buffers(agent: Agent, files: RunFiles) -> None:
+    for role, model in _replay_models(agent).items():
+        if files.replay_buffer(role).exists():
+            model.load_replay_buffer(files.replay_buffer(role))
+
+
+# --- one run --------------------------------------------------------------------------------
+@dataclasses.dataclass
+class RunOutcome:
+    """How a call of :func:`train_run` ended: ``finished`` (trained to the end now) or
+    ``skipped`` (it had finished before), with the run's summary and, for a resumed run, the
+    step it resumed from."""
+
+    status: str
+    summary: dict[str, Any]
+    resumed_from: int | None = None
+
+
+def make_env_factory(cfg: DictConfig) -> Callable[[], Any]:
+    """A picklable function making one environment of the run.
+
+    :raises ConfigError: if ``env.id`` is not a registered environment.
+    """
+    try:
+        gym.spec(cfg.env.id)
+    except gym.error.Error as e:
+        raise ConfigError(f"env.id={cfg.env.id!r}: {e}") from e
+    return functools.partial(gym.make, cfg.env.id, **_sb3_kwargs(cfg.env.kwargs))
+
+
+class _Session:
+    """One invocation's training of a run: the agent, the clock, and what each evaluation
+    writes (checkpoint, ``checkpoint.json``, a ``running`` summary)."""
+
+    def __init__(
+        self, cfg: DictConfig, files: RunFiles, agent: Agent, config: dict, wall_before: float
+    ) -> None:
+        self.cfg, self.files, self.agent, self.config = cfg, files, agent, config
+        self.wall_before = wall_before
+        self.started = time.perf_counter()
+
+    def wall_time(self) -> float:
+        return self.wall_before + time.perf_counter() - self.started
+
+    def write_summary(self, status: str) -> dict[str, Any]:
+        rows = read_eval_rows(self.files.eval_csv)
+        summary = summarize(self.cfg, status, self.agent.num_timesteps, self.wall_time(), rows)
+        write_json(self.files.summary, summary)
+        return summary
+
+    def on_evaluation(self, agent: Agent, timesteps: int, evaluation: Any) -> None:
+        log.info(
+            "step %d: mean return %.3f, success %s (%s)",
+            timesteps,
+            evaluation.mean_return,
+            _percent(evaluation.success_rate),
+            _duration(self.wall_time()),
+        )
+        agent.save(self.files.checkpoint)
+        if self.cfg.save_replay_buffer:
+            _save_replay_buffers(agent, self.files)
+        # Written last: it vouches for the files before it.
+        meta = {
+            "format": CHECKPOINT_FORMAT,
+            "num_timesteps": int(timesteps),
+            "wall_time_s": self.wall_time(),
+            "rng": _rng_state(),
+            "config": self.config,
+        }
+        write_json(self.files.checkpoint_meta, meta)
+        self.write_summary("running")
+
+
+def train_run(cfg: DictConfig, run_dir: str | Path) -> RunOutcome:
+    """Train the run described by ``cfg`` in ``run_dir``, resuming or skipping as needed.
+
+    :raises ConfigError: for an invalid value.
+    :raises RunDirConflict: if ``run_dir`` holds a run of another configuration.
+    :raises Exception: whatever building or training the agent raises (e.g. ``TypeError`` for
+        an SB3 keyword argument that does not exist).
+    """
+    check_config(cfg)
+    files = RunFiles(Path(run_dir))
+    config = _fingerprint(cfg)
+    meta = read_json(files.checkpoint_meta)
+    if meta is not None and meta.get("config") != config:
+        changes = _differences(meta.get("config") or {}, config)
+        raise RunDirConflict(
+            f"{files.root} holds a run of another configuration ({'; '.join(changes[:3])}); "
+            "choose another output directory (hydra.run.dir=... or name=...) or delete it."
+        )
+    previous = read_json(files.summary)
+    if previous is not None and previous.get("status") == "finished":
+        return RunOutcome("skipped", previous)
+    resume = meta is not None and files.checkpoint.exists()
+    if not resume and (previous is not None or meta is not None):
+        files.clear()
+
+    algorithm = get_algorithm(cfg.algo.name)
+    env = make_env_factory(cfg)
+    torch.set_num_threads(cfg.torch_threads)
+    files.root.mkdir(parents=True, exist_ok=True)
+    context = AgentContext(
+        cfg,
+        env,
+        files.checkpoint if resume else None,
+        tensorboard_log=str(files.tensorboard),
+        monitor_dir=str(files.monitor),
+    )
+    agent = algorithm.make(context)
+    try:
+        resumed_from = None
+        if resume:
+            resumed_from = agent.num_timesteps
+            _set_rng_state(meta["rng"])
+            _load_replay_buffers(agent, files)
+            _truncate_eval_log(files.eval_csv, resumed_from)
+        session = _Session(cfg, files, agent, config, float(meta["wall_time_s"]) if resume else 0.0)
+        session.write_summary("running")
+        log.info(
+            "%s %s on %s (seed %d) %s %d PAMDP steps in %s",
+            "resuming" if resume else "training",
+            cfg.algo.label,
+            cfg.env.id,
+            cfg.seed,
+            f"at step {resumed_from} of" if resume else "for",
+            cfg.total_timesteps,
+            files.root,
+        )
+        remaining = cfg.total_timesteps - agent.num_timesteps
+        if remaining > 0:
+            agent.learn(
+                remaining,
+                eval_env=env,
+                eval_freq=cfg.eval_freq,
+                n_eval_episodes=cfg.n_eval_episodes,
+                eval_log_path=str(files.root),
+                callback=session.on_evaluation,
+            )
+        agent.save(files.final_model)
+        return RunOutcome("finished", session.write_summary("finished"), resumed_from)
+    finally:
+        close = getattr(agent, "close", None)
+        if close is not None:
+            close()
+
+
+# --- results table --------------------------------------------------------------------------
+def _duration(seconds: Any) -> str:
+    if not _known(seconds):
+        return "—"
+    minutes, secs = divmod(round(seconds), 60)
+    return f"{minutes}m {secs:02d}s" if minutes else f"{secs}s"
+
+
+def _known(value: Any) -> bool:
+    return isinstance(value, int | float) and math.isfinite(value)
+
+
+def _number(value: Any, digits: int = 3) -> str:
+    return f"{value:.{digits}f}" if _known(value) else "—"
+
+
+def _percent(value: Any) -> str:
+    return f"{100 * value:.0f}%" if _known(value) else "—"
+
+
+def method_name(summary: Mapping[str, Any]) -> str:
+    """``dqn-sac`` for a hybrid pair, the algorithm's name otherwise."""
+    if summary.get("discrete") and summary.get("continuous"):
+        return f"{summary['discrete']}-{summary['continuous']}"
+    return str(summary.get("algo", "?"))
+
+
+def results_table(summaries: Sequence[Mapping[str, Any]]) -> str:
+    """A Markdown table of runs' summaries (one row each)."""
+    header = (
+        "| pair | env | seed | status | steps | wall time | steps/s | best return | "
+        "final return | best success | final success |"
+    )
+    lines = [header, "|" + "|".join("---" for _ in range(header.count("|") - 1)) + "|"]
+    for s in summaries:
+        cells = [
+            method_name(s),
+            str(s.get("env", "?")),
+            str(s.get("seed", "?")),
+            str(s.get("status", "?")),
+            str(s.get("total_timesteps", "—")),
+            _duration(s.get("wall_time_s")),
+            _number(s.get("steps_per_s"), 0),
+            _number(s.get("best_mean_return")),
+            _number(s.get("final_mean_return")),
+            _percent(s.get("best_success_rate")),
+            _percent(s.get("final_success_rate")),
+        ]
+        lines.append("| " + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
+# --- the Hydra task -------------------------------------------------------------------------
+#: Runs that failed in this process (single runs, or a multirun's end-of-sweep check).
+FAILED_RUNS: list[str] = []
+
+
+def one_line(error: BaseException) -> str:
+    """``error`` as one line: its message with whitespace collapsed, after its type unless it
+    is one of ours."""
+    message = " ".join(str(error).split())
+    if isinstance(error, ConfigError | RunDirConflict):
+        return message
+    return f"{type(error).__name__}: {message}" if message else type(error).__name__
+
+
+def _failed_summary(cfg: DictConfig, files: RunFiles, error: str) -> dict[str, Any]:
+    meta = read_json(files.checkpoint_meta) or {}
+    return summarize(
+        cfg,
+        "failed",
+        int(meta.get("num_timesteps", 0)),
+        float(meta.get("wall_time_s", 0.0)),
+        read_eval_rows(files.eval_csv),
+        error=error,
+    )
+
+
+def run_task(cfg: DictConfig) -> dict[str, Any] | None:
+    """Hydra's task function: one run, which never raises (a failure is recorded in the run's
+    ``summary.json``, the sweep's job marker and :data:`FAILED_RUNS`) so that one failing job of
+    a sweep does not stop the others."""
+    hydra_cfg = HydraConfig.get()
+    multirun = hydra_cfg.mode == RunMode.MULTIRUN
+    run_dir = Path(hydra_cfg.runtime.output_dir)
+    files = RunFiles(run_dir)
+    token = sweep.read_sweep_token(Path(hydra_cfg.sweep.dir)) if multirun else None
+    try:
+        outcome = train_run(cfg, run_dir)
+    except Exception as e:
+        message = one_line(e)
+        previous = read_json(files.summary)
+        # Another configuration's error must not overwrite the run that lives here.
+        if isinstance(e, RunDirConflict) or (previous or {}).get("status") == "finished":
+            summary = previous
+        else:
+            summary = _failed_summary(cfg, files, message)
+            files.root.mkdir(parents=True, exist_ok=True)
+            atomic_write_text(files.error, traceback.format_exc())
+            write_json(files.summary, summary)
+        if multirun:  # SweepSummary reports the failures at the end of the sweep
+            sweep.write_job_marker(run_dir, token, "failed", message)
+            log.error("failed: %s (%s)", run_dir, message)
+        else:
+            FAILED_RUNS.append(f"{run_dir}: {message}")
+            print(f"pamdp train: error: {message}", file=sys.stderr)
+        return summary
+    if multirun:
+        sweep.write_job_marker(run_dir, token, outcome.status, None)
+    if outcome.status == "skipped":
+        log.info("skipped %s: it has finished already (summary.json)", run_dir)
+    elif outcome.resumed_from is not None:
+        log.info("resumed %s at step %d and finished", run_dir, outcome.resumed_from)
+    if not multirun:
+        if outcome.status == "skipped":
+            print(f"Skipped: {run_dir} has finished already.")
+        print(results_table([outcome.summary]))
+        print(f"Run directory: {run_dir}")
+    return outcome.summary
+
+
+#: The YAML configuration (package data). An absolute path, so that Hydra reads it from the
+#: files and ``conf/`` needs no ``__init__.py``.
+CONFIG_DIR = Path(__file__).resolve().parent / "conf"
+_app = hydra.main(config_path=str(CONFIG_DIR), config_name="train", version_base="1.3")(run_task)
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run ``pamdp train`` with the Hydra command line ``argv`` (default: ``sys.argv[1:]``).
+
+    :return: 0, or 1 if a run failed (Hydra itself exits with 1 on configuration errors).
+    """
+    argv = list(sys.argv[1:] if argv is None else argv)
+    FAILED_RUNS.clear()
+    saved = sys.argv
+    sys.argv = [saved[0] if saved else "pamdp", *argv]
+    try:
+        _app()
+    finally:
+        sys.argv = saved
+    return 1 if FAILED_RUNS else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,115 @@
+"""Tests of ``pamdp enjoy``: replaying a run's models, and recording (or refusing to)."""
+
+from __future__ import annotations
+
+import importlib.util
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from pamdp.experiments import enjoy
+
+
+def trained_run(root: Path, *overrides: str) -> Path:
+    run_dir = root / "run"
+    result = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "pamdp.cli",
+            "train",
+            "discrete=dqn",
+            "continuous=sac",
+            "eval_freq=100",
+            "n_eval_episodes=3",
+            "torch_threads=1",
+            *overrides,
+            f"hydra.run.dir={run_dir}",
+        ],
+        cwd=root,
+        capture_output=True,
+        text=True,
+        timeout=180,
+        check=False,
+    )
+    assert result.returncode == 0, result.stderr
+    return run_dir
+
+
+@pytest.fixture(scope="module")
+def bandit_run(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    return trained_run(tmp_path_factory.mktemp("bandit"), "env=bandit", "total_timesteps=200")
+
+
+def test_enjoy_prints_the_returns(bandit_run: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    assert enjoy.main([str(bandit_run), "--episodes", "3"]) == 0
+    out = capsys.readouterr().out
+    assert out.startswith("PamdpBandit-v0, best_model.zip, 3 episodes:")
+    assert out.count("  episode ") == 3 and "mean return " in out
+
+
+def test_the_same_seed_replays_the_same_episodes(
+    bandit_run: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    outputs = []
+    for _ in range(2):
+        assert enjoy.main([str(bandit_run), "--model", "final", "--episodes", "2"]) == 0
+        outputs.append(capsys.readouterr().out)
+    assert outputs[0] == outputs[1] and "final_model.zip" in outputs[0]
+
+
+@pytest.mark.parametrize(
+    ("args", "message"),
+    [
+        (["--record", "out.gif"], "PamdpBandit-v0 cannot render in 'rgb_array' mode"),
+        (["--record", "out.avi"], "the file must end in .gif or .mp4"),
+        (["--model", "nowhere.zip"], "No model at nowhere.zip"),
+    ],
+)
+def test_clear_errors(
+    bandit_run: Path,
+    args: list[str],
+    message: str,
+    capsys: pytest.CaptureFixture[str],
+    tmp_path: Path,
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    monkeypatch.chdir(tmp_path)
+    assert enjoy.main([str(bandit_run), *args]) == 1
+    err = capsys.readouterr().err
+    assert err.startswith("pamdp enjoy: error: ") and message in err
+    assert not list(tmp_path.iterdir()), "nothing is written on an error"
+
+
+def test_mp4_without_ffmpeg_suggests_a_gif(
+    bandit_run: Path, capsys: pytest.CaptureFixture[str], tmp_path: Path
+) -> None:
+    if importlib.util.find_spec("imageio_ffmpeg") is not None:
+        pytest.skip("imageio-ffmpeg is installed")
+    out = tmp_path / "out.mp4"
+    assert enjoy.main([str(bandit_run), "--record", str(out)]) == 1
+    err = capsys.readouterr().err
+    assert "needs imageio-ffmpeg" in err and str(out.with_suffix(".gif")) in err
+
+
+def test_a_directory_that_is_not_a_run(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    assert enjoy.main([str(tmp_path)]) == 1
+    assert "is not a pamdp train run directory" in capsys.readouterr().err
+
+
+def test_recording_a_platform_run_writes_a_gif(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    import imageio.v3 as iio
+
+    run_dir = trained_run(tmp_path, "env=platform", "total_timesteps=200")
+    gif = tmp_path / "platform.gif"
+    assert enjoy.main([str(run_dir), "--episodes", "1", "--record", str(gif)]) == 0
+    out = capsys.readouterr().out
+    frames = iio.imread(gif)
+    assert f"Recorded {len(frames)} frames to {gif}" in out
+    assert len(frames) >= 2 and frames.shape[-1] in (3, 4)
+    assert np.ptp(frames) > 0

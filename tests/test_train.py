@@ -1,0 +1,312 @@
+"""Tests of ``pamdp train`` (single runs): artifacts, the summary contract, determinism,
+resume after a kill, skipping finished runs, and one-line configuration errors."""
+
+from __future__ import annotations
+
+import csv
+import dataclasses
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from pamdp import HybridPolicy, cli
+from pamdp.evaluation import EVAL_COLUMNS
+from pamdp.experiments import train
+
+SUMMARY_KEYS = {
+    "algo",
+    "env",
+    "discrete",
+    "continuous",
+    "seed",
+    "status",
+    "total_timesteps",
+    "best_mean_return",
+    "final_mean_return",
+    "best_success_rate",
+    "final_success_rate",
+    "wall_time_s",
+    "steps_per_s",
+    "versions",
+}
+VERSION_KEYS = {"python", "pamdp", "stable_baselines3", "torch", "gymnasium", "numpy"}
+#: A few hundred bandit steps of DQN-SAC: a couple of seconds.
+TINY = [
+    "env=bandit",
+    "discrete=dqn",
+    "continuous=sac",
+    "total_timesteps=300",
+    "eval_freq=100",
+    "n_eval_episodes=5",
+    "torch_threads=1",
+]
+
+
+def pamdp_train(*args: str, cwd: Path, timeout: float = 180) -> subprocess.CompletedProcess:
+    """``python -m pamdp.cli train ARGS`` in a fresh process."""
+    return subprocess.run(
+        [sys.executable, "-m", "pamdp.cli", "train", *args],
+        cwd=cwd,
+        capture_output=True,
+        text=True,
+        timeout=timeout,
+        check=False,
+    )
+
+
+def eval_rows(run_dir: Path) -> list[dict[str, str]]:
+    with open(run_dir / "eval.csv", newline="") as f:
+        return list(csv.DictReader(f))
+
+
+def numbers(rows: list[dict[str, str]]) -> list[list[str]]:
+    """The evaluation results of each row, without the wall time."""
+    return [[row[c] for c in EVAL_COLUMNS if c != "wall_time_s"] for row in rows]
+
+
+@pytest.fixture(scope="module")
+def tiny_run(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, subprocess.CompletedProcess]:
+    root = tmp_path_factory.mktemp("tiny")
+    result = pamdp_train(*TINY, f"hydra.run.dir={root / 'run'}", cwd=root)
+    assert result.returncode == 0, result.stderr
+    return root / "run", result
+
+
+def test_a_run_writes_every_artifact(tiny_run: tuple[Path, subprocess.CompletedProcess]) -> None:
+    run_dir, result = tiny_run
+    for name in (
+        "best_model.zip",
+        "final_model.zip",
+        "checkpoint.zip",
+        "checkpoint.json",
+        "eval.csv",
+        "summary.json",
+        ".hydra/config.yaml",
+        ".hydra/overrides.yaml",
+    ):
+        assert (run_dir / name).is_file(), name
+    assert list((run_dir / "monitor").glob("*.monitor.csv"))
+    assert {p.name.split("_")[0] for p in (run_dir / "tb").iterdir()} == {"discrete", "continuous"}
+    assert list((run_dir / "tb").rglob("events.out.tfevents.*"))
+    assert not list(run_dir.glob(".*.tmp*")), "a temporary file was left behind"
+
+    rows = eval_rows(run_dir)
+    assert list(rows[0]) == list(EVAL_COLUMNS)
+    assert [int(r["timesteps"]) for r in rows] == [0, 100, 200, 300]
+
+    meta = json.loads((run_dir / "checkpoint.json").read_text())
+    assert meta["num_timesteps"] == 300
+    assert meta["config"]["total_timesteps"] == 300
+    assert set(meta["rng"]) == {"python", "numpy", "torch"}
+
+    summary = json.loads((run_dir / "summary.json").read_text())
+    assert set(summary) == SUMMARY_KEYS
+    assert set(summary["versions"]) == VERSION_KEYS
+    returns = [float(r["mean_return"]) for r in rows]
+    assert summary == {
+        **summary,
+        "algo": "hybrid",
+        "env": "PamdpBandit-v0",
+        "discrete": "dqn",
+        "continuous": "sac",
+        "seed": 0,
+        "status": "finished",
+        "total_timesteps": 300,
+        "best_mean_return": pytest.approx(max(returns)),
+        "final_mean_return": pytest.approx(returns[-1]),
+        "best_success_rate": None,
+        "final_success_rate": None,  # the bandit reports none
+    }
+    assert summary["wall_time_s"] > 0
+    assert summary["steps_per_s"] == pytest.approx(300 / summary["wall_time_s"], rel=1e-3)
+
+    table = [line for line in result.stdout.splitlines() if line.startswith("|")]
+    assert table[0].startswith("| pair | env | seed |")
+    assert any(
+        line.startswith("| dqn-sac | PamdpBandit-v0 | 0 | finished | 300 |") for line in table
+    )
+
+    agent = HybridPolicy.load(run_dir / "final_model.zip")
+    k, params = agent.predict([0.1, -0.2, 0.0])[0]
+    assert 0 <= k < 3 and len(params) == 3
+
+
+def test_same_config_and_seed_give_the_same_numbers(
+    tiny_run: tuple[Path, subprocess.CompletedProcess], tmp_path: Path
+) -> None:
+    run_dir, _ = tiny_run
+    again = pamdp_train(*TINY, f"hydra.run.dir={tmp_path / 'again'}", cwd=tmp_path)
+    assert again.returncode == 0, again.stderr
+    assert numbers(eval_rows(tmp_path / "again")) == numbers(eval_rows(run_dir))
+
+
+def test_a_finished_run_is_skipped(tiny_run: tuple[Path, subprocess.CompletedProcess]) -> None:
+    run_dir, _ = tiny_run
+    before = {
+        p: p.stat().st_mtime_ns
+        for p in (run_dir / "summary.json", run_dir / "eval.csv", run_dir / "final_model.zip")
+    }
+    result = pamdp_train(*TINY, f"hydra.run.dir={run_dir}", cwd=run_dir.parent)
+    assert result.returncode == 0, result.stderr
+    assert "Skipped" in result.stdout
+    assert "| dqn-sac | PamdpBandit-v0 | 0 | finished | 300 |" in result.stdout
+    assert {p: p.stat().st_mtime_ns for p in before} == before
+
+
+def test_another_config_in_a_used_run_dir_is_refused(
+    tiny_run: tuple[Path, subprocess.CompletedProcess],
+) -> None:
+    run_dir, _ = tiny_run
+    result = pamdp_train(
+        *TINY, "total_timesteps=600", f"hydra.run.dir={run_dir}", cwd=run_dir.parent
+    )
+    assert result.returncode == 1
+    assert "another configuration (total_timesteps: 300 there, 600 here)" in result.stderr
+    assert json.loads((run_dir / "summary.json").read_text())["status"] == "finished"
+
+
+def test_a_killed_run_resumes_from_its_checkpoint(tmp_path: Path) -> None:
+    run_dir = tmp_path / "run"
+    args = [
+        "env=bandit",
+        "discrete=dqn",
+        "continuous=sac",
+        "total_timesteps=1500",
+        "eval_freq=250",
+        "n_eval_episodes=5",
+        "torch_threads=1",
+        f"hydra.run.dir={run_dir}",
+    ]
+    process = subprocess.Popen(
+        [sys.executable, "-m", "pamdp.cli", "train", *args],
+        cwd=tmp_path,
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+    )
+    try:
+        deadline = time.monotonic() + 120
+        while time.monotonic() < deadline and process.poll() is None:
+            meta = train.read_json(run_dir / "checkpoint.json")
+            if meta is not None and meta["num_timesteps"] >= 250:
+                break
+            time.sleep(0.05)
+        else:
+            pytest.fail("no checkpoint after 250 steps")
+        os.kill(process.pid, signal.SIGKILL)
+    finally:
+        process.wait()
+    stopped = train.read_json(run_dir / "summary.json")
+    assert stopped is not None and stopped["status"] == "running"
+    done = train.read_json(run_dir / "checkpoint.json")["num_timesteps"]
+    assert done < 1500
+    kept = [r for r in eval_rows(run_dir) if int(r["timesteps"]) <= done]
+
+    result = pamdp_train(*args, cwd=tmp_path)
+    assert result.returncode == 0, result.stderr
+    assert f"resumed {run_dir} at step" in result.stdout + result.stderr
+    summary = json.loads((run_dir / "summary.json").read_text())
+    assert summary["status"] == "finished" and summary["total_timesteps"] == 1500
+    rows = eval_rows(run_dir)
+    assert rows[: len(kept)] == kept, "evaluations before the checkpoint are kept"
+    steps = [int(r["timesteps"]) for r in rows]
+    assert steps == sorted(set(steps)) and steps[-1] == 1500
+    assert summary["wall_time_s"] >= stopped["wall_time_s"]
+
+
+@pytest.mark.parametrize(
+    ("override", "expected"),
+    [
+        ("total_timesteps=-5", "pamdp train: error: total_timesteps must be a positive integer"),
+        ("+not_a_key=1", "pamdp train: error: Unknown key not_a_key"),
+        ("+discrete.kwargs.not_an_arg=1", "unexpected keyword argument 'not_an_arg'"),
+    ],
+)
+def test_bad_values_give_a_one_line_error(override: str, expected: str, tmp_path: Path) -> None:
+    result = pamdp_train(*TINY, override, f"hydra.run.dir={tmp_path / 'run'}", cwd=tmp_path)
+    assert result.returncode == 1
+    lines = [line for line in result.stderr.splitlines() if line.strip()]
+    assert len(lines) == 1, result.stderr
+    assert lines[0].startswith("pamdp train: error: ") and expected in lines[0]
+
+
+@pytest.mark.parametrize(
+    ("override", "expected"),
+    [
+        ("not_a_key=1", "Could not override 'not_a_key'"),
+        ("algo=nope", "Could not find 'algo/nope'"),
+        ("discrete=sac", "Could not find 'discrete/sac'"),
+        ("seed=abc", "Value 'abc' of type 'str' could not be converted to Integer"),
+    ],
+)
+def test_hydra_rejects_unknown_keys_and_choices(
+    override: str, expected: str, tmp_path: Path
+) -> None:
+    result = pamdp_train(*TINY, override, f"hydra.run.dir={tmp_path / 'run'}", cwd=tmp_path)
+    assert result.returncode == 1
+    assert expected in result.stderr
+    assert "Traceback" not in result.stderr
+    assert not (tmp_path / "run").exists()
+
+
+def test_cli_help_version_and_unknown_command(capsys: pytest.CaptureFixture[str]) -> None:
+    assert cli.main(["--version"]) == 0
+    assert capsys.readouterr().out.startswith("pamdp ")
+    assert cli.main(["--help"]) == 0
+    assert "train" in capsys.readouterr().out
+    assert cli.main(["fly"]) == 2
+    assert "unknown command 'fly'" in capsys.readouterr().err
+
+
+def test_the_schema_and_the_yaml_agree() -> None:
+    """Every top-level key of the schema has a default in conf/train.yaml (and no other)."""
+    from omegaconf import OmegaConf
+
+    primary = OmegaConf.load(train.CONFIG_DIR / "train.yaml")
+    keys = {k for k in primary if k not in ("defaults", "hydra")}
+    nested = {"env", "algo", "discrete", "continuous"}
+    schema = {f.name for f in dataclasses.fields(train.TrainConfig)} - nested
+    assert keys == schema
+    for algo in (train.CONFIG_DIR / "algo").glob("*.yaml"):
+        assert OmegaConf.load(algo).name in train.ALGORITHMS, algo.name
+
+
+@pytest.mark.parametrize("experiment", ["quick", "paper_platform", "paper_goal"])
+def test_the_experiments_compose(experiment: str) -> None:
+    from hydra import compose, initialize_config_dir
+    from omegaconf import open_dict
+
+    with initialize_config_dir(str(train.CONFIG_DIR), version_base="1.3"):
+        cfg = compose("train", overrides=[f"+experiment={experiment}"], return_hydra_config=True)
+    grid = cfg.hydra.sweeper.params
+    with open_dict(cfg):
+        del cfg["hydra"]  # the task function never sees it
+    train.check_config(cfg)
+    assert cfg.name == experiment
+    if experiment.startswith("paper_"):
+        assert cfg.total_timesteps == 1_000_000
+        assert cfg.env.id == {"paper_platform": "Platform-v0", "paper_goal": "Goal-v0"}[experiment]
+        assert dict(grid) == {
+            "discrete": "dqn,ppo,a2c",
+            "continuous": "sac,td3,ddpg,ppo,a2c",
+            "seed": "range(50)",
+        }
+
+
+def test_every_agent_yaml_names_an_algorithm_of_its_role() -> None:
+    from omegaconf import OmegaConf
+
+    from pamdp.algorithms import algorithm_names
+
+    for role in ("discrete", "continuous"):
+        files = sorted((train.CONFIG_DIR / role).glob("*.yaml"))
+        assert files
+        for path in files:
+            agent = OmegaConf.load(path)
+            assert agent.name == path.stem and agent.name in algorithm_names(role)
+            assert agent.kwargs == {}, "the shipped configurations are SB3's defaults"
