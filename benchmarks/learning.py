@@ -18,8 +18,8 @@ import time
 import numpy as np
 
 
-def train_one(args: tuple[str, str, int, int, int, int]) -> dict:
-    env_id, pair, seed, steps, eval_freq, n_eval = args
+def train_one(args: tuple) -> dict:
+    env_id, pair, seed, steps, eval_freq, n_eval, options = args
     import torch
 
     torch.set_num_threads(1)
@@ -27,7 +27,7 @@ def train_one(args: tuple[str, str, int, int, int, int]) -> dict:
 
     discrete, continuous = pair.split("-")
     start = time.perf_counter()
-    agent = pamdp.HybridPolicy(env_id, discrete, continuous, seed=seed)
+    agent = pamdp.HybridPolicy(env_id, discrete, continuous, seed=seed, **options)
     agent.learn(steps, eval_env=env_id, eval_freq=eval_freq, n_eval_episodes=n_eval)
     wall = time.perf_counter() - start
     curve = [(t, e.mean_return, e.success_rate) for t, e in agent.eval_history]
@@ -50,10 +50,13 @@ def main() -> None:
     parser.add_argument("--eval-freq", type=int, default=2_000)
     parser.add_argument("--eval-episodes", type=int, default=50)
     parser.add_argument("--jobs", type=int, default=2)
+    parser.add_argument("--cycle-steps", type=int, default=None)
+    parser.add_argument("--stochastic-partner", action="store_true")
     args = parser.parse_args()
+    options = {"cycle_steps": args.cycle_steps, "stochastic_partner": args.stochastic_partner}
 
     jobs = [
-        (args.env, args.pair, seed, args.steps, args.eval_freq, args.eval_episodes)
+        (args.env, args.pair, seed, args.steps, args.eval_freq, args.eval_episodes, options)
         for seed in range(args.seeds)
     ]
     with multiprocessing.get_context("spawn").Pool(args.jobs) as pool:
@@ -67,7 +70,7 @@ def main() -> None:
 
     print(f"\n{args.pair.upper()} on {args.env}, {args.steps} PAMDP steps, {args.seeds} seeds, "
           f"{args.eval_episodes} evaluation episodes every {args.eval_freq} steps, "
-          f"{speed:.0f} steps/s per run\n")
+          f"{speed:.0f} steps/s per run, {options}\n")
     print("| seed | best | final | success (best) | success (final) | wall (min) |")
     print("|---:|---:|---:|---:|---:|---:|")
     for run, b, f, bs, fs in zip(runs, best, final, best_success, final_success):

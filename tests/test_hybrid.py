@@ -333,3 +333,16 @@ def test_corrupted_and_mismatched_checkpoints_are_refused(checkpoint, tmp_path):
     with pytest.raises(ValueError, match="was trained on actions"):
         pamdp.HybridPolicy.load(checkpoint, env="Platform-v0")
     assert checkpoint.exists(), "a failed load must not touch the checkpoint"
+
+
+def test_hundreds_of_turns_do_not_pile_up_callbacks():
+    agent = pamdp.HybridPolicy(
+        BANDIT,
+        discrete=("dqn", {"learning_starts": 10_000, "train_freq": 1}),
+        continuous=("sac", {"learning_starts": 10_000}),
+        cycle_steps=1,
+        seed=0,
+    )
+    agent.learn(1_200, eval_env=BANDIT, eval_freq=600, n_eval_episodes=1)  # 600 cycles
+    assert agent.num_timesteps == 1_200
+    assert [t for t, _ in agent.eval_history] == [0, 600, 1_200]
