@@ -310,3 +310,27 @@ def test_every_agent_yaml_names_an_algorithm_of_its_role() -> None:
             agent = OmegaConf.load(path)
             assert agent.name == path.stem and agent.name in algorithm_names(role)
             assert agent.kwargs == {}, "the shipped configurations are SB3's defaults"
+
+
+@pytest.mark.parametrize("algo", ["pdqn", "mpdqn", "paddpg", "qpamdp"])
+def test_baselines_run_through_the_same_runner(algo, tmp_path):
+    run_dir = tmp_path / "run"
+    args = [f"algo={algo}", "env=bandit", "total_timesteps=300", "eval_freq=150",
+            "n_eval_episodes=3", f"hydra.run.dir={run_dir}"]
+    result = pamdp_train(*args, cwd=tmp_path)
+    assert result.returncode == 0, result.stderr
+    summary = json.loads((run_dir / "summary.json").read_text())
+    assert summary["algo"] == algo and summary["status"] == "finished"
+    assert summary["discrete"] is None and summary["continuous"] is None
+    assert summary["total_timesteps"] >= 300
+    assert eval_rows(run_dir)[0]["timesteps"] == "0"
+    assert (run_dir / "best_model.zip").exists() and (run_dir / "final_model.zip").exists()
+    again = pamdp_train(*args, cwd=tmp_path)
+    assert again.returncode == 0 and "Skipped" in again.stdout + again.stderr
+
+
+def test_a_bad_baseline_keyword_is_a_one_line_error(tmp_path):
+    result = pamdp_train("algo=pdqn", "env=bandit", "+algo.kwargs.no_such_option=1",
+                         f"hydra.run.dir={tmp_path / 'run'}", cwd=tmp_path)
+    assert result.returncode != 0
+    assert "no_such_option" in result.stderr and "Traceback" not in result.stderr

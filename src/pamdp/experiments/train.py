@@ -217,10 +217,34 @@ def make_hybrid(ctx: AgentContext) -> Agent:
     )
 
 
+def make_baseline(ctx: AgentContext) -> Agent:
+    """Build or restore a baseline (:mod:`pamdp.baselines`) with the published
+    hyperparameters for the run's environment, updated by ``algo.kwargs``
+    (``domain_specific: false`` selects the vanilla variant)."""
+    from pamdp.baselines import BASELINES, BaselineAgent, published_hyperparameters
+
+    cfg = ctx.cfg
+    if ctx.checkpoint is not None:
+        return BaselineAgent.load(ctx.checkpoint, env=ctx.env, device=cfg.device)
+    overrides = _sb3_kwargs(cfg.algo.kwargs)
+    domain_specific = bool(overrides.pop("domain_specific", True))
+    hyperparameters = published_hyperparameters(
+        cfg.algo.name, cfg.env.id, domain_specific=domain_specific
+    )
+    hyperparameters.update(overrides)
+    cls = BASELINES[cfg.algo.name]
+    try:
+        return cls(ctx.env, seed=cfg.seed, device=cfg.device, verbose=cfg.verbose,
+                   **hyperparameters)
+    except TypeError as e:
+        raise ConfigError(f"algo.kwargs: invalid argument for {cls.__name__}: {e}") from e
+
+
 #: ``algo.name`` -> how to build it. A new method is one entry here plus ``conf/algo/NAME.yaml``
 #: (with ``name: NAME``, ``label: ...`` and ``kwargs: {...}``).
 ALGORITHMS: dict[str, Algorithm] = {
     "hybrid": Algorithm(make_hybrid, uses_pair=True),
+    **{name: Algorithm(make_baseline) for name in ("pdqn", "mpdqn", "paddpg", "qpamdp")},
 }
 
 
