@@ -4,11 +4,13 @@ from __future__ import annotations
 
 import csv
 import io
+import math
 import os
+import time
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, Protocol
 
 import gymnasium as gym
 import numpy as np
@@ -125,3 +127,129 @@ class EvalLog:
             writer.writerow({k: (int(v) if k == "timesteps" else v) for k, v in row.items()})
         self.path.parent.mkdir(parents=True, exist_ok=True)
         atomic_write_text(self.path, buffer.getvalue())
+
+
+EnvSpec = str | gym.Env | Callable[[], gym.Env]
+
+
+def make_env(env: EnvSpec) -> gym.Env:
+    """An environment from a registered id, an instance, or a function returning one."""
+    if isinstance(env, str):
+        return gym.make(env)
+    if isinstance(env, gym.Env):
+        return env
+    if callable(env):
+        return env()
+    raise TypeError(f"Expected an environment id, a gymnasium.Env or a factory, got {env!r}.")
+
+
+class PamdpAgent:
+    """What every pamdp agent shares: evaluation in terms of its ``predict``.
+
+    Subclasses (:class:`pamdp.HybridPolicy`, the baselines) implement
+    ``predict(observation, deterministic) -> (action, None)`` and ``save``, and keep
+    ``eval_history``, the ``(timesteps, Evaluation)`` pairs of the last ``learn`` call.
+    """
+
+    eval_history: list[tuple[int, Evaluation]]
+    seed: int | None
+    num_timesteps: int  # PAMDP steps trained so far
+
+    def predict(self, observation: Any, deterministic: bool = True) -> tuple[Any, Any]:
+        raise NotImplementedError
+
+    def save(self, path: str | Path) -> None:
+        raise NotImplementedError
+
+    def evaluate(
+        self,
+        env: EnvSpec,
+        n_episodes: int = 10,
+        deterministic: bool = True,
+        seed: int | None = None,
+    ) -> tuple[float, float]:
+        """Mean and standard deviation of the return over ``n_episodes`` episodes."""
+        result = self.evaluate_episodes(env, n_episodes, deterministic, seed)
+        return result.mean_return, result.std_return
+
+    def evaluate_episodes(
+        self,
+        env: EnvSpec,
+        n_episodes: int = 10,
+        deterministic: bool = True,
+        seed: int | None = None,
+    ) -> Evaluation:
+        """Like :meth:`evaluate`, returning every episode's return, length and success."""
+        return evaluate_pamdp_policy(
+            lambda obs: self.predict(obs, deterministic)[0], make_env(env), n_episodes, seed
+        )
+
+
+class EvaluationCallback(Protocol):
+    """``callback(agent, timesteps, evaluation)`` after each evaluation; ``False`` stops."""
+
+    def __call__(self, agent: Any, timesteps: int, evaluation: Evaluation) -> bool | None: ...
+
+
+class PeriodicEvaluation:
+    """Greedy evaluation of ``agent`` every ``eval_freq`` PAMDP steps, into
+    ``agent.eval_history``, ``eval.csv`` and ``best_model.zip`` (the best so far).
+
+    A log that already has rows (a resumed run) is appended to, and its best and wall time
+    carry on.
+
+    :param agent: the agent; its ``eval_history`` is restarted.
+    :param env: the evaluation environment.
+    :param eval_freq: PAMDP steps between evaluations.
+    :param n_episodes: episodes per evaluation.
+    :param log_path: directory for ``eval.csv`` and ``best_model.zip``, or ``None``.
+    :param callback: see :class:`EvaluationCallback`.
+    :param record: also called with ``(timesteps, evaluation)``, e.g. to log to TensorBoard.
+    """
+
+    def __init__(
+        self,
+        agent: PamdpAgent,
+        env: gym.Env,
+        eval_freq: int,
+        n_episodes: int,
+        log_path: str | os.PathLike | None,
+        callback: EvaluationCallback | None = None,
+        record: Callable[[int, Evaluation], None] | None = None,
+    ) -> None:
+        if eval_freq < 1:
+            raise ValueError(f"eval_freq must be positive, got {eval_freq}.")
+        self.agent, self.env, self.freq, self.n_episodes = agent, env, eval_freq, n_episodes
+        self.callback, self.record = callback, record
+        self.log_path = Path(log_path) if log_path is not None else None
+        self.log = EvalLog(self.log_path / "eval.csv") if self.log_path is not None else None
+        rows = self.log.rows if self.log is not None else []
+        self.last = rows[-1]["timesteps"] if rows else None
+        self.best = max((row["mean_return"] for row in rows), default=-math.inf)
+        self.started = time.perf_counter() - (rows[-1]["wall_time_s"] if rows else 0.0)
+        self._seed = None if agent.seed is None else agent.seed + 10_000
+        self.stopped = False
+        agent.eval_history = []
+
+    def maybe_evaluate(self, force: bool = False) -> None:
+        """Evaluate if ``eval_freq`` steps have passed (or, with ``force``, if any have)."""
+        now = self.agent.num_timesteps
+        due = self.last is None or now - self.last >= self.freq
+        if not (due or (force and now != self.last)):
+            return
+        self.last = now
+        result = evaluate_pamdp_policy(
+            lambda obs: self.agent.predict(obs, True)[0], self.env, self.n_episodes, self._seed
+        )
+        self._seed = None  # seed the evaluation stream once, then let it continue
+        self.agent.eval_history.append((now, result))
+        if self.record is not None:
+            self.record(now, result)
+        if self.log is not None:
+            self.log.append(now, result, time.perf_counter() - self.started)
+        if result.mean_return > self.best:
+            self.best = result.mean_return
+            if self.log_path is not None:
+                self.agent.save(self.log_path / "best_model.zip")
+        if self.callback is not None and self.callback(self.agent, now, result) is False:
+            self.stopped = True

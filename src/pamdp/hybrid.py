@@ -9,7 +9,6 @@ import json
 import math
 import os
 import sys
-import time
 import zipfile
 from collections.abc import Callable
 from pathlib import Path
@@ -27,21 +26,24 @@ from stable_baselines3.common.utils import get_latest_run_id
 from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecEnv
 
 from pamdp.algorithms import AlgorithmSpec, Role, algorithm_name, is_on_policy, resolve_algorithm
-from pamdp.evaluation import EvalLog, Evaluation, evaluate_pamdp_policy
+from pamdp.evaluation import (
+    EnvSpec,
+    Evaluation,
+    EvaluationCallback,
+    PamdpAgent,
+    PeriodicEvaluation,
+    make_env,
+)
 from pamdp.spaces import PamdpAction, ParameterLayout, check_pamdp_action_space
 from pamdp.wrappers.views import DiscreteView, ParameterView, make_views
-
-EnvSpec = str | gym.Env | Callable[[], gym.Env]
 
 #: PAMDP steps per agent turn when not given: about this many, rounded up to whole rollouts.
 DEFAULT_TURN_STEPS = 1000
 CHECKPOINT_FORMAT = 1
-#: ``callback(policy, timesteps, evaluation)`` after each evaluation; ``False`` stops training.
-EvaluationCallback = Callable[["HybridPolicy", int, Evaluation], "bool | None"]
 _ROLES: tuple[Role, Role] = ("discrete", "continuous")
 
 
-class HybridPolicy:
+class HybridPolicy(PamdpAgent):
     """Solve a PAMDP with two ordinary Stable-Baselines3 agents.
 
     A parameterised action ``(k, θ)`` is split into two decisions: a *discrete* agent
@@ -227,8 +229,14 @@ class HybridPolicy:
             _use_whole_run_progress(model, model.num_timesteps + share)
         evaluator = None
         if eval_env is not None:
-            evaluator = _PeriodicEvaluation(
-                self, _make_env(eval_env), eval_freq, n_eval_episodes, eval_log_path, callback
+            evaluator = PeriodicEvaluation(
+                self,
+                make_env(eval_env),
+                eval_freq,
+                n_eval_episodes,
+                eval_log_path,
+                callback,
+                record=self._log_evaluation,
             )
         bar = _progress_bar(total_timesteps) if progress_bar else None
         callbacks = {role: _TurnCallback(self, evaluator, bar) for role in _ROLES}
@@ -253,6 +261,12 @@ class HybridPolicy:
             if bar is not None:
                 bar.close()
         return self
+
+    def _log_evaluation(self, timesteps: int, result: Evaluation) -> None:
+        for model in self.models.values():
+            model.logger.record("eval/mean_reward", result.mean_return)
+            model.logger.record("eval/success_rate", result.success_rate)
+            model.logger.record("eval/pamdp_timesteps", timesteps)
 
     def _hand_over(self, role: Role) -> None:
         """Make ``role``'s model resume from the live environments' current state."""
@@ -283,30 +297,6 @@ class HybridPolicy:
         env_params = self.layout.to_env(np.asarray(normalized[0]).reshape(len(batch), -1))
         actions = [self.layout.action(k, p) for k, p in zip(ks, env_params)]
         return (actions[0] if single else actions), None
-
-    def evaluate(
-        self,
-        env: EnvSpec,
-        n_episodes: int = 10,
-        deterministic: bool = True,
-        seed: int | None = None,
-    ) -> tuple[float, float]:
-        """Mean and standard deviation of the return over ``n_episodes`` episodes."""
-        result = self.evaluate_episodes(env, n_episodes, deterministic, seed)
-        return result.mean_return, result.std_return
-
-    def evaluate_episodes(
-        self,
-        env: EnvSpec,
-        n_episodes: int = 10,
-        deterministic: bool = True,
-        seed: int | None = None,
-    ) -> Evaluation:
-        """Like :meth:`evaluate`, returning every episode's return, length and success."""
-        env = _make_env(env)
-        return evaluate_pamdp_policy(
-            lambda obs: self.predict(obs, deterministic)[0], env, n_episodes, seed
-        )
 
     # --- persistence ----------------------------------------------------------------------
     def save(self, path: str | Path) -> None:
@@ -429,7 +419,7 @@ class _TurnCallback(BaseCallback):
     """One per agent for a whole :meth:`HybridPolicy.learn` call (never re-wrapped)."""
 
     def __init__(
-        self, hybrid: HybridPolicy, evaluator: _PeriodicEvaluation | None, bar: Any
+        self, hybrid: HybridPolicy, evaluator: PeriodicEvaluation | None, bar: Any
     ) -> None:
         super().__init__()
         self.hybrid, self.evaluator, self.bar = hybrid, evaluator, bar
@@ -441,57 +431,6 @@ class _TurnCallback(BaseCallback):
             self.evaluator.maybe_evaluate()
             return not self.evaluator.stopped
         return True
-
-
-class _PeriodicEvaluation:
-    def __init__(
-        self,
-        hybrid: HybridPolicy,
-        env: gym.Env,
-        eval_freq: int,
-        n_episodes: int,
-        log_path: str | None,
-        callback: EvaluationCallback | None,
-    ) -> None:
-        if eval_freq < 1:
-            raise ValueError(f"eval_freq must be positive, got {eval_freq}.")
-        self.hybrid, self.env, self.freq, self.n_episodes = hybrid, env, eval_freq, n_episodes
-        self.log_path = Path(log_path) if log_path is not None else None
-        self.log = EvalLog(self.log_path / "eval.csv") if self.log_path is not None else None
-        rows = self.log.rows if self.log is not None else []
-        self.last = rows[-1]["timesteps"] if rows else None
-        self.best = max((row["mean_return"] for row in rows), default=-math.inf)
-        # A resumed run's wall-time column carries on from the log it appends to.
-        self.started = time.perf_counter() - (rows[-1]["wall_time_s"] if rows else 0.0)
-        self._seed = None if hybrid.seed is None else hybrid.seed + 10_000
-        self.history: list[tuple[int, Evaluation]] = []
-        self.callback = callback
-        self.stopped = False
-        hybrid.eval_history = self.history
-
-    def maybe_evaluate(self, force: bool = False) -> None:
-        now = self.hybrid.num_timesteps
-        due = self.last is None or now - self.last >= self.freq
-        if not (due or (force and now != self.last)):
-            return
-        self.last = now
-        result = evaluate_pamdp_policy(
-            lambda obs: self.hybrid.predict(obs, True)[0], self.env, self.n_episodes, self._seed
-        )
-        self._seed = None  # seed the evaluation stream once, then let it continue
-        self.history.append((now, result))
-        for model in self.hybrid.models.values():
-            model.logger.record("eval/mean_reward", result.mean_return)
-            model.logger.record("eval/success_rate", result.success_rate)
-            model.logger.record("eval/pamdp_timesteps", now)
-        if self.log is not None:
-            self.log.append(now, result, time.perf_counter() - self.started)
-        if result.mean_return > self.best:
-            self.best = result.mean_return
-            if self.log_path is not None:
-                self.hybrid.save(self.log_path / "best_model.zip")
-        if self.callback is not None and self.callback(self.hybrid, now, result) is False:
-            self.stopped = True
 
 
 def _use_whole_run_progress(model: BaseAlgorithm, total: float) -> None:
@@ -542,16 +481,6 @@ def _make_logger(verbose: int, tensorboard_log: str | None, name: str) -> Logger
         folder = os.path.join(tensorboard_log, f"{name}_{run_id}")
         formats.append(make_output_format("tensorboard", folder))
     return Logger(folder, formats)
-
-
-def _make_env(env: EnvSpec) -> gym.Env:
-    if isinstance(env, str):
-        return gym.make(env)
-    if isinstance(env, gym.Env):
-        return env
-    if callable(env):
-        return env()
-    raise TypeError(f"Expected an environment id, a gymnasium.Env or a factory, got {env!r}.")
 
 
 def _make_venv(

@@ -34,7 +34,6 @@ import io
 import json
 import math
 import pickle
-import time
 import zipfile
 from abc import ABC, abstractmethod
 from collections.abc import Callable, Sequence
@@ -47,12 +46,16 @@ import torch
 from gymnasium import spaces
 from torch import nn
 
-from pamdp.evaluation import EvalLog, Evaluation, evaluate_pamdp_policy
+from pamdp.evaluation import (
+    EnvSpec,
+    Evaluation,
+    EvaluationCallback,
+    PamdpAgent,
+    PeriodicEvaluation,
+    make_env,
+)
 from pamdp.spaces import PamdpAction, ParameterLayout, check_pamdp_action_space
 
-EnvSpec = str | gym.Env | Callable[[], gym.Env]
-#: ``callback(agent, timesteps, evaluation)`` after each evaluation; ``False`` stops training.
-EvaluationCallback = Callable[["BaselineAgent", int, Evaluation], "bool | None"]
 CHECKPOINT_FORMAT = 1
 CHECKPOINT_META = "baseline.json"
 CHECKPOINT_TENSORS = "state.pt"
@@ -69,17 +72,6 @@ class StackConfig(Protocol):
 
 
 # --- environments and observations ----------------------------------------------------------
-def make_env(env: EnvSpec) -> gym.Env:
-    """An environment from an id, an instance or a factory."""
-    if isinstance(env, str):
-        return gym.make(env)
-    if isinstance(env, gym.Env):
-        return env
-    if callable(env):
-        return env()
-    raise TypeError(f"Expected an environment id, a gymnasium.Env or a factory, got {env!r}.")
-
-
 def resolve_device(device: str | torch.device) -> torch.device:
     """``"auto"`` is CUDA when available, else the CPU."""
     if str(device) == "auto":
@@ -387,7 +379,7 @@ def normalise_config(config: Any) -> None:
 
 
 # --- the base class -------------------------------------------------------------------------
-class BaselineAgent(ABC):
+class BaselineAgent(PamdpAgent, ABC):
     """Base class of the bespoke PAMDP baselines (P-DQN, MP-DQN, PA-DDPG, Q-PAMDP).
 
     Subclasses set :attr:`algorithm_name` and :attr:`config_class`, build their model in
@@ -506,7 +498,7 @@ class BaselineAgent(ABC):
         """JSON-serialisable training state (counters, schedules)."""
         return {}
 
-    def _load_extra_meta(self, meta: dict[str, Any]) -> None:  # noqa: B027 (optional hook)
+    def _load_extra_meta(self, meta: dict[str, Any]) -> None:
         """Inverse of :meth:`_extra_meta`."""
 
     # --- what the agent sees --------------------------------------------------------------
@@ -637,7 +629,7 @@ class BaselineAgent(ABC):
         end_e = None if total_episodes is None else self.num_episodes + int(total_episodes)
         evaluator = None
         if eval_env is not None:
-            evaluator = _PeriodicEvaluation(
+            evaluator = PeriodicEvaluation(
                 self, make_env(eval_env), eval_freq, n_eval_episodes, eval_log_path, callback
             )
         bar = _progress_bar(total_timesteps, total_episodes) if progress_bar else None
@@ -695,28 +687,6 @@ class BaselineAgent(ABC):
             self.layout.check_finite(k, p, type(self).__name__)
         return (actions[0] if single else actions), None
 
-    def evaluate(
-        self,
-        env: EnvSpec,
-        n_episodes: int = 10,
-        deterministic: bool = True,
-        seed: int | None = None,
-    ) -> tuple[float, float]:
-        """Mean and standard deviation of the (unscaled) return over ``n_episodes``."""
-        result = self.evaluate_episodes(env, n_episodes, deterministic, seed)
-        return result.mean_return, result.std_return
-
-    def evaluate_episodes(
-        self,
-        env: EnvSpec,
-        n_episodes: int = 10,
-        deterministic: bool = True,
-        seed: int | None = None,
-    ) -> Evaluation:
-        """Like :meth:`evaluate`, returning every episode's return, length and success."""
-        return evaluate_pamdp_policy(
-            lambda obs: self.predict(obs, deterministic)[0], make_env(env), n_episodes, seed
-        )
 
     # --- persistence ----------------------------------------------------------------------
     def save(self, path: str | Path) -> None:
@@ -920,53 +890,6 @@ class OffPolicyAgent(BaselineAgent):
 
 
 # --- evaluation and checkpoint helpers ------------------------------------------------------
-class _PeriodicEvaluation:
-    """Greedy evaluation every ``eval_freq`` steps into ``eval.csv`` and ``best_model.zip``
-    (as :class:`pamdp.HybridPolicy` does)."""
-
-    def __init__(
-        self,
-        agent: BaselineAgent,
-        env: gym.Env,
-        eval_freq: int,
-        n_episodes: int,
-        log_path: str | Path | None,
-        callback: EvaluationCallback | None,
-    ) -> None:
-        if eval_freq < 1:
-            raise ValueError(f"eval_freq must be positive, got {eval_freq}.")
-        self.agent, self.env, self.freq, self.n_episodes = agent, env, eval_freq, n_episodes
-        self.log_path = Path(log_path) if log_path is not None else None
-        self.log = EvalLog(self.log_path / "eval.csv") if self.log_path is not None else None
-        rows = self.log.rows if self.log is not None else []
-        self.last = rows[-1]["timesteps"] if rows else None
-        self.best = max((row["mean_return"] for row in rows), default=-math.inf)
-        self.started = time.perf_counter()
-        self._seed = None if agent.seed is None else agent.seed + 10_000
-        self.callback = callback
-        self.stopped = False
-
-    def maybe_evaluate(self, force: bool = False) -> None:
-        now = self.agent.num_timesteps
-        due = self.last is None or now - self.last >= self.freq
-        if not (due or (force and now != self.last)):
-            return
-        self.last = now
-        result = evaluate_pamdp_policy(
-            lambda obs: self.agent.predict(obs, True)[0], self.env, self.n_episodes, self._seed
-        )
-        self._seed = None  # seed the evaluation stream once, then let it continue
-        self.agent.eval_history.append((now, result))
-        if self.log is not None:
-            self.log.append(now, result, time.perf_counter() - self.started)
-        if result.mean_return > self.best:
-            self.best = result.mean_return
-            if self.log_path is not None:
-                self.agent.save(self.log_path / "best_model.zip")
-        if self.callback is not None and self.callback(self.agent, now, result) is False:
-            self.stopped = True
-
-
 def _progress_bar(total_timesteps: int | None, total_episodes: int | None) -> Any:
     try:
         from tqdm.auto import tqdm
