@@ -19,6 +19,8 @@ import numpy as np
 from gymnasium import spaces
 from gymnasium.error import ResetNeeded
 
+from pamdp.envs.rendering import check_render_mode
+
 # Entity configurations (the goalie uses the player's).
 PLAYER_POWER_RATE = 0.006
 PLAYER_SIZE = 0.9
@@ -272,12 +274,7 @@ class GoalEnv(gym.Env):
     metadata: ClassVar[dict[str, Any]] = {"render_modes": ["human", "rgb_array"], "render_fps": 120}
 
     def __init__(self, render_mode: str | None = None) -> None:
-        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
-            raise ValueError(
-                f"render_mode must be None or one of {self.metadata['render_modes']}, "
-                f"got {render_mode!r}"
-            )
-        self.render_mode = render_mode
+        self.render_mode = check_render_mode(render_mode, self.metadata["render_modes"])
         self.observation_space = spaces.Box(
             LOW.astype(np.float32), HIGH.astype(np.float32), (14,), np.float32
         )

@@ -16,6 +16,8 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
+from pamdp.envs.rendering import check_render_mode
+
 # Constants of the original. Every value is exact in float64; the derived ones are computed with
 # the original's expressions so that they round the same way.
 DT = 0.05
@@ -198,12 +200,7 @@ class PlatformEnv(gym.Env):
     metadata: ClassVar[dict[str, Any]] = {"render_modes": ["human", "rgb_array"], "render_fps": 20}
 
     def __init__(self, render_mode: str | None = None) -> None:
-        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
-            raise ValueError(
-                f"render_mode must be None or one of {self.metadata['render_modes']}, "
-                f"got {render_mode!r}"
-            )
-        self.render_mode = render_mode
+        self.render_mode = check_render_mode(render_mode, self.metadata["render_modes"])
         self.observation_space = spaces.Box(0.0, 1.0, shape=(9,), dtype=np.float32)
         self.action_space = spaces.Tuple(
             (

@@ -12,6 +12,13 @@ from typing import Any
 import numpy as np
 
 
+def check_render_mode(render_mode: str | None, supported: list[str]) -> str | None:
+    """Return ``render_mode`` if it is ``None`` or in ``supported``, else raise ``ValueError``."""
+    if render_mode is not None and render_mode not in supported:
+        raise ValueError(f"render_mode must be None or one of {supported}, got {render_mode!r}")
+    return render_mode
+
+
 def _import_pygame() -> Any:
     try:
         import pygame
