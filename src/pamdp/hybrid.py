@@ -35,7 +35,7 @@ from pamdp.evaluation import (
     make_env,
 )
 from pamdp.spaces import PamdpAction, ParameterLayout, check_pamdp_action_space
-from pamdp.wrappers.views import DiscreteView, ParameterView, make_views
+from pamdp.wrappers.views import DiscreteView, ParameterView, make_views, with_action
 
 #: PAMDP steps per agent turn when not given: about this many, rounded up to whole rollouts.
 DEFAULT_TURN_STEPS = 1000
@@ -292,7 +292,9 @@ class HybridPolicy(PamdpAgent):
         batch = obs[None] if single else obs
         ks = np.asarray(self.models["discrete"].predict(batch, deterministic=deterministic)[0])
         ks = ks.reshape(len(batch)).astype(np.int64)
-        parameter_obs = _observe_parameters(batch, ks, self.layout.n_actions, self.include_action)
+        parameter_obs = (
+            with_action(batch, ks, self.layout.n_actions) if self.include_action else batch
+        )
         normalized = self.models["continuous"].predict(parameter_obs, deterministic=deterministic)
         env_params = self.layout.to_env(np.asarray(normalized[0]).reshape(len(batch), -1))
         actions = [self.layout.action(k, p) for k, p in zip(ks, env_params)]
@@ -524,16 +526,6 @@ def _make_venv(
     venv = (vec_env_cls or DummyVecEnv)([make(rank) for rank in range(n_envs)])
     venv.seed(seed)
     return venv
-
-
-def _observe_parameters(
-    states: np.ndarray, ks: np.ndarray, n_actions: int, include_action: bool
-) -> np.ndarray:
-    if not include_action:
-        return states
-    onehot = np.zeros((len(ks), n_actions), np.float32)
-    onehot[np.arange(len(ks)), ks] = 1.0
-    return np.concatenate([states, onehot], axis=1)
 
 
 def _progress_bar(total: int) -> Any:

@@ -24,6 +24,13 @@ from pamdp.wrappers.decomposed import check_box_observation_space
 Partner = Callable[[np.ndarray], np.ndarray]
 
 
+def with_action(states: np.ndarray, ks: np.ndarray, n_actions: int) -> np.ndarray:
+    """The enhanced states ``(s, one-hot k)``: each state with its chosen action appended."""
+    onehot = np.zeros((len(ks), n_actions), np.float32)
+    onehot[np.arange(len(ks)), ks] = 1.0
+    return np.concatenate([np.asarray(states, np.float32), onehot], axis=1)
+
+
 class LivePamdp:
     """The live PAMDP environments that both views step, and their current state.
 
@@ -199,9 +206,7 @@ class ParameterView(PamdpToMdpView):
         """The view observation of ``state`` with discrete actions ``ks`` already chosen."""
         if not self.include_action:
             return state
-        onehot = np.zeros((len(ks), self.live.layout.n_actions), np.float32)
-        onehot[np.arange(len(ks)), ks] = 1.0
-        return np.concatenate([np.asarray(state, np.float32), onehot], axis=1)
+        return with_action(state, ks, self.live.layout.n_actions)
 
     def _choose(self, state: np.ndarray) -> np.ndarray:
         return np.asarray(self._ask_partner(state)).reshape(len(state)).astype(np.int64)
