@@ -821,6 +821,16 @@ class OffPolicyAgent(BaselineAgent):
     of a never-reset OU process is added; with it off, ε-random actions get uniform parameters.
     """
 
+    #: Attributes (networks, optimisers) whose ``state_dict`` a checkpoint holds.
+    persisted: ClassVar[tuple[str, ...]] = ()
+
+    def _state_tensors(self) -> dict[str, Any]:
+        return {name: getattr(self, name).state_dict() for name in self.persisted}
+
+    def _load_state_tensors(self, state: dict[str, Any]) -> None:
+        for name in self.persisted:
+            getattr(self, name).load_state_dict(state[name])
+
     def _build_off_policy(self, stored_dim: int) -> None:
         c = self.config
         self.replay = ReplayBuffer(c.replay_capacity, self.pipeline.dim, stored_dim)

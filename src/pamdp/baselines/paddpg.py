@@ -142,6 +142,15 @@ class PADDPG(OffPolicyAgent):
     :param hyperparameters: fields of :class:`PADDPGConfig`.
     """
 
+    persisted = (
+        "actor",
+        "critic",
+        "actor_target",
+        "critic_target",
+        "actor_optimizer",
+        "critic_optimizer",
+    )
+
     algorithm_name = "paddpg"
     config_class = PADDPGConfig
     config: PADDPGConfig
@@ -239,21 +248,3 @@ class PADDPG(OffPolicyAgent):
         soft_update(*self._critic_pairs, c.tau_critic)
         soft_update(*self._actor_pairs, c.tau_actor)
 
-    # --- persistence ----------------------------------------------------------------------
-    def _state_tensors(self) -> dict[str, Any]:
-        return {
-            "actor": self.actor.state_dict(),
-            "critic": self.critic.state_dict(),
-            "actor_target": self.actor_target.state_dict(),
-            "critic_target": self.critic_target.state_dict(),
-            "actor_optimizer": self.actor_optimizer.state_dict(),
-            "critic_optimizer": self.critic_optimizer.state_dict(),
-        }
-
-    def _load_state_tensors(self, state: dict[str, Any]) -> None:
-        self.actor.load_state_dict(state["actor"])
-        self.critic.load_state_dict(state["critic"])
-        self.actor_target.load_state_dict(state["actor_target"])
-        self.critic_target.load_state_dict(state["critic_target"])
-        self.actor_optimizer.load_state_dict(state["actor_optimizer"])
-        self.critic_optimizer.load_state_dict(state["critic_optimizer"])

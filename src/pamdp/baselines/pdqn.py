@@ -191,6 +191,15 @@ class PDQN(OffPolicyAgent):
         >>> agent.learn(total_episodes=20_000)                                 # doctest: +SKIP
     """
 
+    persisted = (
+        "q_net",
+        "q_target",
+        "parameter_net",
+        "parameter_target",
+        "q_optimizer",
+        "parameter_optimizer",
+    )
+
     algorithm_name = "pdqn"
     config_class = PDQNConfig
     config: PDQNConfig
@@ -304,25 +313,6 @@ class PDQN(OffPolicyAgent):
         # 4. soft target updates
         soft_update(*self._q_pairs, c.tau_q)
         soft_update(*self._parameter_pairs, c.tau_parameters)
-
-    # --- persistence ----------------------------------------------------------------------
-    def _state_tensors(self) -> dict[str, Any]:
-        return {
-            "q_net": self.q_net.state_dict(),
-            "q_target": self.q_target.state_dict(),
-            "parameter_net": self.parameter_net.state_dict(),
-            "parameter_target": self.parameter_target.state_dict(),
-            "q_optimizer": self.q_optimizer.state_dict(),
-            "parameter_optimizer": self.parameter_optimizer.state_dict(),
-        }
-
-    def _load_state_tensors(self, state: dict[str, Any]) -> None:
-        self.q_net.load_state_dict(state["q_net"])
-        self.q_target.load_state_dict(state["q_target"])
-        self.parameter_net.load_state_dict(state["parameter_net"])
-        self.parameter_target.load_state_dict(state["parameter_target"])
-        self.q_optimizer.load_state_dict(state["q_optimizer"])
-        self.parameter_optimizer.load_state_dict(state["parameter_optimizer"])
 
     def sync_targets(self) -> None:
         """Hard-copy both networks into their targets."""
