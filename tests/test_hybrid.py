@@ -132,7 +132,7 @@ def test_hand_over_stores_exactly_the_environment_sequence():
         discrete=("dqn", {"learning_starts": 1_000}),
         continuous=("sac", {"learning_starts": 1_000}),
         cycle_steps=turns,
-        stochastic_partner=True,
+        partner_exploration="both",
         seed=0,
     )
     agent.learn(60)

@@ -12,7 +12,7 @@ import sys
 import zipfile
 from collections.abc import Callable
 from pathlib import Path
-from typing import Any
+from typing import Any, Literal
 
 import gymnasium as gym
 import numpy as np
@@ -37,10 +37,15 @@ from pamdp.evaluation import (
 from pamdp.spaces import PamdpAction, ParameterLayout, check_pamdp_action_space
 from pamdp.wrappers.views import DiscreteView, ParameterView, make_views, with_action
 
-#: PAMDP steps per agent turn when not given: about this many, rounded up to whole rollouts.
-DEFAULT_TURN_STEPS = 1000
-CHECKPOINT_FORMAT = 1
+#: PAMDP steps per (discrete, continuous) turn when not given: about this many, rounded up to
+#: whole rollouts. The continuous agent gets two thirds of the budget: learning parameters for
+#: every action the discrete agent tries is the slower half of the problem.
+DEFAULT_TURN_STEPS = (1000, 2000)
+CHECKPOINT_FORMAT = 2
 _ROLES: tuple[Role, Role] = ("discrete", "continuous")
+#: Which partner explores while the other agent learns (see :class:`HybridPolicy`).
+PartnerExploration = Literal["discrete", "both", "none"]
+_PARTNER_EXPLORATION = ("discrete", "both", "none")
 
 
 class HybridPolicy(PamdpAgent):
@@ -67,11 +72,24 @@ class HybridPolicy(PamdpAgent):
     :param cycle_steps: PAMDP steps each agent takes per turn: one number for both or
         ``(discrete, continuous)``; their ratio is the split of the budget. Turns are rounded
         up to whole rollouts (``n_steps · n_envs`` on-policy, ``train_freq · n_envs``
-        off-policy), so that no turn overshoots. Default: about 1000 each.
+        off-policy), so that no turn overshoots. Default: about (1000, 2000).
     :param include_action: whether the continuous agent observes the one-hot of ``k``.
-    :param stochastic_partner: whether the partner explores (``predict(deterministic=False)``)
-        while the other agent learns. By default the partner acts greedily, so each agent
-        learns against the other's current best policy.
+    :param partner_exploration: which partner explores (acts with
+        ``predict(deterministic=False)``) while the other agent learns:
+
+        - ``"discrete"`` (default): the continuous agent trains on the ``k`` the discrete agent
+          would choose while learning (ε-greedy for DQN, sampled for PPO/A2C), so it learns
+          parameters for every action the discrete agent still tries; the discrete agent
+          judges each ``k`` by the continuous agent's greedy parameters.
+        - ``"both"``: both partners explore (the protocol of the paper's reference code, whose
+          partners act with SB3's default ``predict(obs)``).
+        - ``"none"``: both partners act greedily. The pair tends to lock itself in: the
+          continuous agent only ever trains on the one action the discrete agent prefers, and
+          the discrete agent judges every other action by parameters nobody trained.
+    :param partner_epsilon: probability that the discrete partner picks ``k`` uniformly at
+        random while the continuous agent learns, on top of its own exploration: a floor that
+        keeps every action's parameters in training when the discrete agent's own exploration
+        has decayed.
     :param seed: seed of the agents and the environments; the same seed gives the same run.
     :param device: torch device of both agents.
     :param tensorboard_log: directory for TensorBoard logs, one run per agent, named
@@ -101,7 +119,8 @@ class HybridPolicy(PamdpAgent):
         vec_env_cls: type[DummyVecEnv] | type[SubprocVecEnv] | None = None,
         cycle_steps: int | tuple[int, int] | None = None,
         include_action: bool = True,
-        stochastic_partner: bool = False,
+        partner_exploration: PartnerExploration = "discrete",
+        partner_epsilon: float = 0.0,
         seed: int | None = None,
         device: str = "auto",
         tensorboard_log: str | None = None,
@@ -113,7 +132,8 @@ class HybridPolicy(PamdpAgent):
             "continuous": resolve_algorithm(continuous, "continuous"),
         }
         self.include_action = include_action
-        self.stochastic_partner = stochastic_partner
+        self.partner_exploration = _check_partner_exploration(partner_exploration)
+        self.partner_epsilon = _check_probability(partner_epsilon, "partner_epsilon")
         self.seed = seed
         self.verbose = verbose
         self.tensorboard_log = tensorboard_log
@@ -143,21 +163,31 @@ class HybridPolicy(PamdpAgent):
         self.n_envs = venv.num_envs
 
     def _connect_models(self) -> None:
-        deterministic = not self.stochastic_partner
         discrete, continuous = self.models["discrete"], self.models["continuous"]
+        greedy_discrete = self.partner_exploration == "none"
+        greedy_continuous = self.partner_exploration != "both"
+        n_actions, epsilon = self.layout.n_actions, self.partner_epsilon
+        rng = np.random.default_rng(self.seed)
+
+        def choose_k(obs: np.ndarray) -> np.ndarray:
+            ks = np.asarray(discrete.predict(obs, deterministic=greedy_discrete)[0])
+            if epsilon > 0:
+                ks = ks.reshape(len(obs)).astype(np.int64)
+                random = rng.random(len(ks)) < epsilon
+                ks = np.where(random, rng.integers(n_actions, size=len(ks)), ks)
+            return ks
+
         self.views["discrete"].partner = lambda obs: continuous.predict(
-            obs, deterministic=deterministic
+            obs, deterministic=greedy_continuous
         )[0]
-        self.views["continuous"].partner = lambda obs: discrete.predict(
-            obs, deterministic=deterministic
-        )[0]
+        self.views["continuous"].partner = choose_k
         for role in _ROLES:
             name = f"{role}_{type(self.models[role]).__name__}"
             self.models[role].set_logger(_make_logger(self.verbose, self.tensorboard_log, name))
 
     def _turn_lengths(self, cycle_steps: int | tuple[int, int] | None) -> dict[Role, int]:
         if cycle_steps is None:
-            wanted = (DEFAULT_TURN_STEPS, DEFAULT_TURN_STEPS)
+            wanted = DEFAULT_TURN_STEPS
         elif isinstance(cycle_steps, int):
             wanted = (cycle_steps, cycle_steps)
         else:
@@ -311,7 +341,8 @@ class HybridPolicy(PamdpAgent):
             "pamdp_version": _version(),
             "sb3_version": stable_baselines3.__version__,
             "include_action": self.include_action,
-            "stochastic_partner": self.stochastic_partner,
+            "partner_exploration": self.partner_exploration,
+            "partner_epsilon": self.partner_epsilon,
             "cycle_steps": [self.cycle_steps[r] for r in _ROLES],
             "layout": {
                 "shapes": [list(s) for s in self.layout.shapes],
@@ -359,7 +390,8 @@ class HybridPolicy(PamdpAgent):
         self = cls.__new__(cls)
         self.eval_history = []
         self.include_action = bool(meta["include_action"])
-        self.stochastic_partner = bool(meta["stochastic_partner"])
+        self.partner_exploration = _check_partner_exploration(meta["partner_exploration"])
+        self.partner_epsilon = _check_probability(meta["partner_epsilon"], "partner_epsilon")
         self.seed, self.verbose, self.tensorboard_log = seed, verbose, tensorboard_log
         saved = meta["layout"]
         saved_layout = ParameterLayout(
@@ -433,6 +465,20 @@ class _TurnCallback(BaseCallback):
             self.evaluator.maybe_evaluate()
             return not self.evaluator.stopped
         return True
+
+
+def _check_partner_exploration(value: Any) -> PartnerExploration:
+    if value not in _PARTNER_EXPLORATION:
+        raise ValueError(
+            f"partner_exploration must be one of {list(_PARTNER_EXPLORATION)}, got {value!r}."
+        )
+    return value
+
+
+def _check_probability(value: Any, name: str) -> float:
+    if isinstance(value, bool) or not isinstance(value, int | float) or not 0 <= value <= 1:
+        raise ValueError(f"{name} must be a probability in [0, 1], got {value!r}.")
+    return float(value)
 
 
 def _use_whole_run_progress(model: BaseAlgorithm, total: float) -> None:

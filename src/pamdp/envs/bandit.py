@@ -19,13 +19,21 @@ class ContextualBanditEnv(gym.Env):
     - ``0`` *aim-right* ``(θ ∈ [0, 10])``: reward ``(1 + c_0)/2 · max(0, 1 - |u - c_1|)``
       with ``u = (θ - 5)/5``;
     - ``1`` *aim-left* ``(θ ∈ [-1, 1])``: reward ``(1 - c_0)/2 · max(0, 1 - |θ + c_1|)``;
-    - ``2`` *pass* (no parameters): reward ``0.25``.
+    - ``2`` *pass* (no parameters): a safe reward, ``safe_reward`` (default ``0.25``).
 
     So the sign of ``c_0`` picks the action and ``c_1`` the parameter, and a policy that ignores
     either loses most of the reward. The optimal expected return is
     ``3 · E[(1 + |c_0|)/2] = 2.25`` (:attr:`optimal_return`); the uniform random policy gets
     about 0.67. The episode terminates after three steps. Randomness only comes from
     ``self.np_random``.
+
+    A larger ``safe_reward`` makes the problem a coordination test: mid-range parameters earn
+    about 0.25 a step with either aiming action, so with ``safe_reward=0.4`` *pass* looks best
+    until the parameters have been learned, and a pair that only trains the parameters of the
+    action it currently prefers locks itself into passing (``0.4 · 3 / 2.25 ≈ 0.53`` of the
+    optimum).
+
+    :param safe_reward: the reward of *pass*, in ``[0, 1]``.
 
     Example::
 
@@ -41,7 +49,10 @@ class ContextualBanditEnv(gym.Env):
     horizon = 3
     optimal_return = 2.25
 
-    def __init__(self) -> None:
+    def __init__(self, safe_reward: float = 0.25) -> None:
+        if not 0.0 <= safe_reward <= 1.0:
+            raise ValueError(f"safe_reward must be in [0, 1], got {safe_reward}.")
+        self.safe_reward = float(safe_reward)
         self.observation_space = spaces.Box(-1.0, 1.0, (3,), np.float32)
         self.action_space = spaces.Tuple(
             (
@@ -80,7 +91,7 @@ class ContextualBanditEnv(gym.Env):
             theta = float(np.asarray(params[1]).reshape(-1)[0])
             reward = (1.0 - c0) / 2.0 * max(0.0, 1.0 - abs(theta + c1))
         elif k == 2:
-            reward = 0.25
+            reward = self.safe_reward
         else:
             raise ValueError(f"Action index must be 0, 1 or 2, got {k}.")
         self._t += 1

@@ -1,0 +1,142 @@
+"""How the two agents of a HybridPolicy coordinate: which partner explores, the uniform floor
+on the discrete partner, and a learning test that greedy partners fail (they lock in)."""
+
+from __future__ import annotations
+
+import collections
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+import pamdp
+from pamdp.envs.bandit import ContextualBanditEnv
+
+BANDIT = "PamdpBandit-v0"
+
+
+def states(n: int, seed: int = 0) -> np.ndarray:
+    return np.random.default_rng(seed).uniform(-1, 1, (n, 3)).astype(np.float32)
+
+
+def chosen_ks(agent: pamdp.HybridPolicy, obs: np.ndarray, repeats: int = 20) -> np.ndarray:
+    """The discrete partner's k for each state, asked ``repeats`` times: (repeats, n)."""
+    partner = agent.views["continuous"].partner
+    return np.stack([np.asarray(partner(obs)).reshape(len(obs)) for _ in range(repeats)])
+
+
+def parameters(agent: pamdp.HybridPolicy, obs: np.ndarray, repeats: int = 5) -> np.ndarray:
+    """The continuous partner's parameters for each (state, k = 0), asked ``repeats`` times."""
+    partner = agent.views["discrete"].partner
+    enhanced = pamdp.wrappers.views.with_action(obs, np.zeros(len(obs), np.int64), 3)
+    return np.stack([np.asarray(partner(enhanced)) for _ in range(repeats)])
+
+
+@pytest.mark.parametrize(
+    ("exploration", "discrete_explores", "continuous_explores"),
+    [("discrete", True, False), ("both", True, True), ("none", False, False)],
+)
+def test_partner_exploration_chooses_which_partner_samples(
+    exploration, discrete_explores, continuous_explores
+):
+    # An untrained PPO samples k from a near-uniform distribution; SAC samples parameters.
+    agent = pamdp.HybridPolicy(
+        BANDIT, "ppo", "sac", partner_exploration=exploration, seed=0
+    )
+    obs = states(50)
+    ks = chosen_ks(agent, obs)
+    greedy = np.asarray(agent.discrete_model.predict(obs, deterministic=True)[0])
+    assert (ks != greedy).any() == discrete_explores
+    params = parameters(agent, obs)
+    assert (np.ptp(params, axis=0) > 0).any() == continuous_explores
+
+
+def test_partner_epsilon_floors_the_discrete_partner_with_uniform_choices():
+    # DQN's ε is 0 before it has taken a step, so without the floor its choice is greedy.
+    obs = states(200)
+    greedy = pamdp.HybridPolicy(BANDIT, "dqn", "sac", seed=0)
+    assert len(np.unique(chosen_ks(greedy, obs, repeats=1))) == 1 or np.all(
+        chosen_ks(greedy, obs, 3) == chosen_ks(greedy, obs, 1)
+    )
+    uniform = pamdp.HybridPolicy(BANDIT, "dqn", "sac", partner_epsilon=1.0, seed=0)
+    counts = collections.Counter(chosen_ks(uniform, obs).ravel().tolist())
+    assert set(counts) == {0, 1, 2}
+    assert all(abs(c / sum(counts.values()) - 1 / 3) < 0.03 for c in counts.values())
+
+    some = pamdp.HybridPolicy(BANDIT, "dqn", "sac", partner_epsilon=0.3, seed=0)
+    changed = np.mean(chosen_ks(some, obs) != chosen_ks(greedy, obs, 1))
+    assert changed == pytest.approx(0.3 * 2 / 3, abs=0.03)
+
+
+def test_partner_epsilon_is_reproducible_from_the_seed():
+    obs = states(100)
+    a = chosen_ks(pamdp.HybridPolicy(BANDIT, "dqn", "sac", partner_epsilon=0.5, seed=3), obs)
+    b = chosen_ks(pamdp.HybridPolicy(BANDIT, "dqn", "sac", partner_epsilon=0.5, seed=3), obs)
+    np.testing.assert_array_equal(a, b)
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "message"),
+    [
+        ({"partner_exploration": "sometimes"}, "partner_exploration must be one of"),
+        ({"partner_exploration": True}, "partner_exploration must be one of"),
+        ({"partner_epsilon": 1.5}, "partner_epsilon must be a probability"),
+        ({"partner_epsilon": -0.1}, "partner_epsilon must be a probability"),
+        ({"partner_epsilon": float("nan")}, "partner_epsilon must be a probability"),
+        ({"partner_epsilon": True}, "partner_epsilon must be a probability"),
+        ({"partner_epsilon": "0.1"}, "partner_epsilon must be a probability"),
+    ],
+)
+def test_bad_coordination_options_are_refused(kwargs, message):
+    with pytest.raises(ValueError, match=message):
+        pamdp.HybridPolicy(BANDIT, "dqn", "sac", **kwargs)
+
+
+def test_coordination_options_survive_save_and_load(tmp_path):
+    agent = pamdp.HybridPolicy(
+        BANDIT, "dqn", "sac", partner_exploration="both", partner_epsilon=0.2, seed=0
+    )
+    agent.save(tmp_path / "agent.zip")
+    loaded = pamdp.HybridPolicy.load(tmp_path / "agent.zip", env=BANDIT)
+    assert loaded.partner_exploration == "both"
+    assert loaded.partner_epsilon == 0.2
+
+
+# --- the lock-in --------------------------------------------------------------------------------
+SAFE = 0.4  # passing looks best until the parameters of the aiming actions are learned
+# Always passing gets 3 * 0.4 / 2.25 = 0.53 of the optimum. Measured (8192 steps, seeds 0, 1):
+# the default coordination 0.86 / 0.85 (passing in about 20 % of states), greedy partners
+# 0.66 / 0.64 (passing in about half of them).
+GOOD = 0.75
+
+
+def train_on_the_safe_bandit(seed: int, **coordination) -> tuple[float, float]:
+    """Fraction of the optimum reached, and how often the greedy policy passes."""
+
+    def make() -> gym.Env:
+        return gym.make(BANDIT, safe_reward=SAFE)
+
+    agent = pamdp.HybridPolicy(
+        make,
+        discrete="ppo",
+        continuous=("sac", {"policy_kwargs": {"net_arch": [64, 64]}}),
+        seed=seed,
+        **coordination,
+    )
+    agent.learn(8_192)
+    evaluation = agent.evaluate_episodes(make(), n_episodes=300, seed=1_000)
+    ks = [agent.predict(obs)[0][0] for obs in states(300, seed=seed)]
+    return evaluation.mean_return / ContextualBanditEnv.optimal_return, float(np.mean(
+        np.asarray(ks) == 2
+    ))
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("seed", [0, 1])
+def test_greedy_partners_lock_in_where_the_default_coordination_learns(seed):
+    fraction, passes = train_on_the_safe_bandit(seed)
+    assert fraction >= GOOD, (fraction, passes)
+
+    locked, locked_passes = train_on_the_safe_bandit(seed, partner_exploration="none")
+    assert locked < GOOD, (locked, locked_passes)
+    assert locked_passes > passes + 0.1, (locked_passes, passes)
