@@ -1,37 +1,57 @@
 """Learning quality of a HybridPolicy pair: best and final evaluation return over seeds.
 
-Trains one pair with SB3's defaults on one environment for several seeds (in parallel
-processes, one torch thread each), evaluating periodically with the deterministic policy, and
-prints the mean ± std and the IQM (with a 95 % stratified-bootstrap interval, Agarwal et al.
-2021) of each run's best evaluation (the paper's metric) and final evaluation, with the
-success rate (Platform: reaching the right edge; Goal: scoring).
+Trains one pair with a preset (:mod:`pamdp.presets`: ``tuned``, ``paper`` or ``none``) on one
+environment for several seeds (in parallel processes, one torch thread each), evaluating
+periodically with the deterministic policy, then once more for ``--final-episodes`` episodes.
+Prints, per run and as mean ± std and IQM over runs, the best periodic evaluation (the paper's
+metric) and the final evaluation, each with its success rate (Platform: reaching the right
+edge; Goal: scoring, P(goal)), the first step with ≥ 90 % success and the wall time.
 
-Run: ``python benchmarks/learning.py --env Platform-v0 --pair dqn-sac --seeds 3 --steps 30000``
+Run: ``python benchmarks/learning.py --env Platform-v0 --pair ppo-sac --seeds 5``
 """
 
 from __future__ import annotations
 
 import argparse
+import json
 import multiprocessing
+import sys
 import time
 
 import numpy as np
 
 
 def train_one(args: tuple) -> dict:
-    env_id, pair, seed, steps, eval_freq, n_eval, options = args
+    env_id, pair, seed, steps, eval_freq, n_eval, n_final, preset_name, options, agent_kwargs = args
     import torch
 
     torch.set_num_threads(1)
     import pamdp
 
-    discrete, continuous = pair.split("-")
     start = time.perf_counter()
-    agent = pamdp.HybridPolicy(env_id, discrete, continuous, seed=seed, **options)
-    agent.learn(steps, eval_env=env_id, eval_freq=eval_freq, n_eval_episodes=n_eval)
+
+    def report(policy, timesteps, evaluation) -> bool:
+        print(f"seed {seed} step {timesteps} return {evaluation.mean_return:.3f} "
+              f"success {evaluation.success_rate:.2f} "
+              f"wall {time.perf_counter() - start:.0f}s", file=sys.stderr, flush=True)
+        return True
+
+    from pamdp.presets import load_preset
+
+    preset = load_preset(env_id, pair, preset_name)
+    kwargs = preset.policy_kwargs()
+    for role in ("discrete", "continuous"):
+        kwargs[role] = (kwargs[role][0], {**kwargs[role][1], **agent_kwargs[role]})
+    kwargs.update(options)
+    make_env = preset.env_factory()
+    agent = pamdp.HybridPolicy(make_env, seed=seed, **kwargs)
+    agent.learn(steps, eval_env=make_env, eval_freq=eval_freq, n_eval_episodes=n_eval,
+                callback=report)
     wall = time.perf_counter() - start
+    final = agent.evaluate_episodes(make_env(), n_final, seed=20_000 + seed)
     curve = [(t, e.mean_return, e.success_rate) for t, e in agent.eval_history]
-    return {"seed": seed, "curve": curve, "wall": wall, "steps": agent.num_timesteps}
+    return {"seed": seed, "curve": curve, "wall": wall, "steps": agent.num_timesteps,
+            "final": (final.mean_return, final.success_rate)}
 
 
 def iqm(values: np.ndarray) -> float:
@@ -44,46 +64,64 @@ def iqm(values: np.ndarray) -> float:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--env", default="Platform-v0")
-    parser.add_argument("--pair", default="dqn-sac")
+    parser.add_argument("--pair", default="ppo-sac")
+    parser.add_argument("--preset", default="tuned", choices=("tuned", "paper", "none"),
+                        help="hyperparameters (pamdp.presets); explicit kwargs below win")
     parser.add_argument("--seeds", type=int, default=3)
-    parser.add_argument("--steps", type=int, default=30_000)
-    parser.add_argument("--eval-freq", type=int, default=2_000)
+    parser.add_argument("--first-seed", type=int, default=0)
+    parser.add_argument("--steps", type=int, default=None,
+                        help="PAMDP steps per run (default: the preset's budget, else 30000)")
+    parser.add_argument("--eval-freq", type=int, default=5_000)
     parser.add_argument("--eval-episodes", type=int, default=50)
+    parser.add_argument("--final-episodes", type=int, default=100,
+                        help="greedy episodes of the final evaluation after training")
     parser.add_argument("--jobs", type=int, default=2)
-    parser.add_argument("--cycle-steps", type=int, default=None)
-    parser.add_argument("--stochastic-partner", action="store_true")
+    parser.add_argument("--options", type=json.loads, default={},
+                        help='HybridPolicy keyword arguments as JSON, e.g. \'{"n_envs": 2}\'')
+    parser.add_argument("--discrete-kwargs", type=json.loads, default={},
+                        help="SB3 keyword arguments of the discrete agent, as JSON")
+    parser.add_argument("--continuous-kwargs", type=json.loads, default={},
+                        help="SB3 keyword arguments of the continuous agent, as JSON")
     args = parser.parse_args()
-    options = {"cycle_steps": args.cycle_steps, "stochastic_partner": args.stochastic_partner}
+    from pamdp.presets import load_preset
 
+    steps = args.steps or load_preset(args.env, args.pair, args.preset).n_timesteps or 30_000
+    agent_kwargs = {"discrete": args.discrete_kwargs, "continuous": args.continuous_kwargs}
     jobs = [
-        (args.env, args.pair, seed, args.steps, args.eval_freq, args.eval_episodes, options)
-        for seed in range(args.seeds)
+        (args.env, args.pair, seed, steps, args.eval_freq, args.eval_episodes,
+         args.final_episodes, args.preset, args.options, agent_kwargs)
+        for seed in range(args.first_seed, args.first_seed + args.seeds)
     ]
     with multiprocessing.get_context("spawn").Pool(args.jobs) as pool:
         runs = pool.map(train_one, jobs)
 
     best = np.array([max(r for _, r, _ in run["curve"]) for run in runs])
-    final = np.array([run["curve"][-1][1] for run in runs])
     best_success = np.array([max(run["curve"], key=lambda c: c[1])[2] for run in runs])
-    final_success = np.array([run["curve"][-1][2] for run in runs])
+    final = np.array([run["final"][0] for run in runs])
+    final_success = np.array([run["final"][1] for run in runs])
     speed = np.mean([run["steps"] / run["wall"] for run in runs])
+    explicit = {k: v for k, v in (("options", args.options), *agent_kwargs.items()) if v}
 
-    print(f"\n{args.pair.upper()} on {args.env}, {args.steps} PAMDP steps, {args.seeds} seeds, "
-          f"{args.eval_episodes} evaluation episodes every {args.eval_freq} steps, "
-          f"{speed:.0f} steps/s per run, {options}\n")
-    print("| seed | best | final | success (best) | success (final) | wall (min) |")
-    print("|---:|---:|---:|---:|---:|---:|")
-    for run, b, f, bs, fs in zip(runs, best, final, best_success, final_success):
-        print(f"| {run['seed']} | {b:.3f} | {f:.3f} | {bs:.2f} | {fs:.2f} | "
+    print(f"\n{args.pair.upper()} on {args.env}, preset={args.preset} {explicit or ''}, "
+          f"{steps} PAMDP steps, {args.seeds} seeds; best of the periodic evaluations "
+          f"({args.eval_episodes} episodes every {args.eval_freq} steps), final = "
+          f"{args.final_episodes} greedy episodes after training; {speed:.0f} steps/s per run "
+          f"({args.jobs} runs at a time)\n")
+    print("| seed | best return | success (best) | final return | final success | "
+          "first ≥ 0.9 success at | wall (min) |")
+    print("|---:|---:|---:|---:|---:|---:|---:|")
+    for run, b, bs, f, fs in zip(runs, best, best_success, final, final_success):
+        first = next((f"{t:,}" for t, _, sr in run["curve"] if sr >= 0.9), "—")
+        print(f"| {run['seed']} | {b:.3f} | {bs:.2f} | {f:.3f} | {fs:.2f} | {first} | "
               f"{run['wall'] / 60:.1f} |")
     print()
     print("| metric | mean ± std | IQM |")
     print("|---|---:|---:|")
-    for name, values in (("best return", best), ("final return", final),
-                         ("success rate (best)", best_success),
-                         ("success rate (final)", final_success)):
+    for name, values in (("best return", best), ("success rate (best)", best_success),
+                         ("final return", final), ("final success rate", final_success)):
         std = np.std(values, ddof=1) if len(values) > 1 else float("nan")
         print(f"| {name} | {np.mean(values):.3f} ± {std:.3f} | {iqm(values):.3f} |")
+    print(f"\nruns with final success ≥ 0.9: {int(np.sum(final_success >= 0.9))} of {len(runs)}")
 
 
 if __name__ == "__main__":

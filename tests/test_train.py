@@ -14,6 +14,7 @@ import time
 from pathlib import Path
 
 import pytest
+from omegaconf import OmegaConf
 
 from pamdp import HybridPolicy, cli
 from pamdp.evaluation import EVAL_COLUMNS
@@ -25,6 +26,7 @@ SUMMARY_KEYS = {
     "discrete",
     "continuous",
     "seed",
+    "preset",
     "status",
     "total_timesteps",
     "best_mean_return",
@@ -87,6 +89,7 @@ def test_a_run_writes_every_artifact(tiny_run: tuple[Path, subprocess.CompletedP
         "checkpoint.json",
         "eval.csv",
         "summary.json",
+        "config.yaml",
         ".hydra/config.yaml",
         ".hydra/overrides.yaml",
     ):
@@ -105,6 +108,13 @@ def test_a_run_writes_every_artifact(tiny_run: tuple[Path, subprocess.CompletedP
     assert meta["config"]["total_timesteps"] == 300
     assert set(meta["rng"]) == {"python", "numpy", "torch"}
 
+    # config.yaml is the whole configuration the run trained with, its preset applied.
+    resolved = OmegaConf.load(run_dir / "config.yaml")
+    assert resolved.preset == "tuned" and resolved.total_timesteps == 300
+    assert resolved.partner_exploration == "discrete"  # from PamdpBandit-v0.yaml's default
+    assert OmegaConf.load(run_dir / ".hydra" / "config.yaml").partner_exploration is None
+    assert meta["config"]["partner_exploration"] == "discrete"
+
     summary = json.loads((run_dir / "summary.json").read_text())
     assert set(summary) == SUMMARY_KEYS
     assert set(summary["versions"]) == VERSION_KEYS
@@ -116,6 +126,7 @@ def test_a_run_writes_every_artifact(tiny_run: tuple[Path, subprocess.CompletedP
         "discrete": "dqn",
         "continuous": "sac",
         "seed": 0,
+        "preset": "tuned",
         "status": "finished",
         "total_timesteps": 300,
         "best_mean_return": pytest.approx(max(returns)),

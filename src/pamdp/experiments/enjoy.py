@@ -25,11 +25,14 @@ class EnjoyError(Exception):
 
 
 def run_config(run_dir: Path) -> DictConfig:
-    """The configuration a run was trained with (``.hydra/config.yaml``).
+    """The configuration a run was trained with: ``config.yaml`` (its preset applied), or for
+    runs older than presets ``.hydra/config.yaml``.
 
     :raises EnjoyError: if ``run_dir`` is not a ``pamdp train`` run directory.
     """
-    path = run_dir / ".hydra" / "config.yaml"
+    path = run_dir / "config.yaml"
+    if not path.exists():
+        path = run_dir / ".hydra" / "config.yaml"
     if not path.exists():
         raise EnjoyError(f"{run_dir} is not a pamdp train run directory (no .hydra/config.yaml).")
     return OmegaConf.load(path)

@@ -33,7 +33,6 @@ from __future__ import annotations
 import base64
 import csv
 import dataclasses
-import functools
 import io
 import json
 import logging
@@ -79,6 +78,8 @@ class EnvConfig:
 
     id: str = MISSING
     kwargs: dict[str, Any] = dataclasses.field(default_factory=dict)
+    #: ``"module:Class"`` of a Gymnasium wrapper applied to every environment of the run.
+    wrapper: str | None = None
 
 
 @dataclasses.dataclass
@@ -108,16 +109,18 @@ class TrainConfig:
     discrete: AgentConfig = MISSING
     continuous: AgentConfig = MISSING
     name: str = MISSING
+    preset: str = MISSING
     seed: int = MISSING
-    total_timesteps: int = MISSING
+    total_timesteps: int | None = None
     cycle_steps: Any = None
+    partner_exploration: str | None = None
+    partner_epsilon: float | None = None
     n_envs: int = MISSING
     eval_freq: int = MISSING
     n_eval_episodes: int = MISSING
     device: str = MISSING
     torch_threads: int = MISSING
     include_action: bool = MISSING
-    stochastic_partner: bool = MISSING
     save_replay_buffer: bool = MISSING
     verbose: int = MISSING
 
@@ -205,14 +208,17 @@ def make_hybrid(ctx: AgentContext) -> Agent:
     cycle_steps = cfg.cycle_steps
     if cycle_steps is not None and not isinstance(cycle_steps, int):
         cycle_steps = tuple(cycle_steps)
+    coordination = {
+        key: cfg[key] for key in ("partner_exploration", "partner_epsilon") if cfg[key] is not None
+    }
     return HybridPolicy(
         ctx.env,
         discrete=(cfg.discrete.name, _sb3_kwargs(cfg.discrete.kwargs)),
         continuous=(cfg.continuous.name, _sb3_kwargs(cfg.continuous.kwargs)),
         cycle_steps=cycle_steps,
         include_action=cfg.include_action,
-        stochastic_partner=cfg.stochastic_partner,
         monitor_dir=ctx.monitor_dir,
+        **coordination,
         **common,
     )
 
@@ -261,6 +267,58 @@ def get_algorithm(name: str) -> Algorithm:
         ) from None
 
 
+# --- presets --------------------------------------------------------------------------------
+#: PAMDP steps of a run when neither ``total_timesteps`` nor the preset gives a budget.
+DEFAULT_TIMESTEPS = 100_000
+#: The :class:`pamdp.HybridPolicy` options a preset may set (each a top-level key here).
+_PRESET_OPTIONS = ("cycle_steps", "partner_exploration", "partner_epsilon")
+
+
+def apply_preset(cfg: DictConfig) -> DictConfig:
+    """The run's configuration with its preset (:mod:`pamdp.presets`) filled in.
+
+    What the command line or the YAML sets explicitly wins: the preset only fills
+    ``discrete.kwargs`` and ``continuous.kwargs`` (merged key by key under the given ones),
+    the coordination keys left ``null`` (``cycle_steps``, ``partner_exploration``,
+    ``partner_epsilon``), ``env.wrapper`` and ``total_timesteps``. Methods other than the
+    hybrid pair have no presets; for them only the budget's default applies.
+
+    :raises ConfigError: for an unknown preset, a missing or malformed preset file, or a preset
+        option ``pamdp train`` does not know.
+    """
+    from pamdp.presets import PRESETS, load_preset
+
+    resolved = OmegaConf.create(OmegaConf.to_container(cfg, resolve=True))
+    if resolved.preset not in PRESETS:
+        raise ConfigError(f"preset={resolved.preset!r} is unknown; choose one of {list(PRESETS)}.")
+    uses_pair = resolved.algo.name not in ALGORITHMS or ALGORITHMS[resolved.algo.name].uses_pair
+    n_timesteps = None
+    if uses_pair:
+        pair = f"{resolved.discrete.name}-{resolved.continuous.name}"
+        try:
+            preset = load_preset(resolved.env.id, pair, resolved.preset)
+        except ValueError as e:
+            raise ConfigError(f"preset={resolved.preset}: {e}") from e
+        unknown = sorted(set(preset.hybrid) - set(_PRESET_OPTIONS))
+        if unknown:
+            raise ConfigError(
+                f"preset={resolved.preset} ({preset.source}) sets hybrid.{unknown[0]}, which "
+                f"pamdp train does not take from presets (it takes {list(_PRESET_OPTIONS)})."
+            )
+        for role in ("discrete", "continuous"):
+            given = resolved[role].kwargs
+            resolved[role].kwargs = OmegaConf.merge(getattr(preset, role), given)
+        for key in _PRESET_OPTIONS:
+            if resolved[key] is None and key in preset.hybrid:
+                resolved[key] = preset.hybrid[key]
+        if resolved.env.get("wrapper") is None and preset.env_wrapper is not None:
+            resolved.env.wrapper = preset.env_wrapper
+        n_timesteps = preset.n_timesteps
+    if resolved.total_timesteps is None:
+        resolved.total_timesteps = n_timesteps or DEFAULT_TIMESTEPS
+    return resolved
+
+
 # --- validation -----------------------------------------------------------------------------
 def check_config(cfg: DictConfig) -> None:
     """Reject values the schema's types let through but training cannot use.
@@ -268,6 +326,8 @@ def check_config(cfg: DictConfig) -> None:
     :raises ConfigError: naming the key and the accepted values.
     """
     _check_keys(cfg)
+    if cfg.total_timesteps is None:
+        raise ConfigError("total_timesteps is not set (apply_preset fills it in).")
     positive = ("total_timesteps", "n_envs", "eval_freq", "n_eval_episodes", "torch_threads")
     for key in positive:
         if cfg[key] < 1:
@@ -340,6 +400,11 @@ class RunFiles:
     @property
     def summary(self) -> Path:
         return self.root / "summary.json"
+
+    @property
+    def config(self) -> Path:
+        """The run's whole configuration, its preset applied (``.hydra/`` has it as given)."""
+        return self.root / "config.yaml"
 
     @property
     def eval_csv(self) -> Path:
@@ -470,6 +535,7 @@ def summarize(
         "discrete": cfg.discrete.name if uses_pair else None,
         "continuous": cfg.continuous.name if uses_pair else None,
         "seed": int(cfg.seed),
+        "preset": cfg.get("preset") if uses_pair else None,
         "status": status,
         "total_timesteps": int(timesteps),
         "best_mean_return": best.get("mean_return"),
@@ -542,11 +608,19 @@ def make_env_factory(cfg: DictConfig) -> Callable[[], Any]:
 
     :raises ConfigError: if ``env.id`` is not a registered environment.
     """
+    from pamdp.presets import env_factory, import_object
+
     try:
         gym.spec(cfg.env.id)
     except gym.error.Error as e:
         raise ConfigError(f"env.id={cfg.env.id!r}: {e}") from e
-    return functools.partial(gym.make, cfg.env.id, **_sb3_kwargs(cfg.env.kwargs))
+    wrapper = cfg.env.get("wrapper")
+    if wrapper is not None:
+        try:
+            import_object(wrapper)
+        except ValueError as e:
+            raise ConfigError(f"env.wrapper: {e}") from e
+    return env_factory(cfg.env.id, wrapper, _sb3_kwargs(cfg.env.kwargs))
 
 
 class _Session:
@@ -600,6 +674,7 @@ def train_run(cfg: DictConfig, run_dir: str | Path) -> RunOutcome:
     :raises Exception: whatever building or training the agent raises (e.g. ``TypeError`` for
         an SB3 keyword argument that does not exist).
     """
+    cfg = apply_preset(cfg)
     check_config(cfg)
     files = RunFiles(Path(run_dir))
     config = _fingerprint(cfg)
@@ -629,6 +704,7 @@ def train_run(cfg: DictConfig, run_dir: str | Path) -> RunOutcome:
         monitor_dir=str(files.monitor),
     )
     agent = algorithm.make(context)
+    atomic_write_text(files.config, OmegaConf.to_yaml(cfg))
     try:
         resumed_from = None
         if resume:

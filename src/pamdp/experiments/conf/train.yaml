@@ -23,13 +23,26 @@ defaults:
 
 # First level of the output directories; experiments set their own.
 name: default
+# Hyperparameters of the pair (pamdp.presets): tuned (src/pamdp/hyperparams/<env id>.yaml,
+# the pair's block over the file's default block), paper (SB3 defaults, both partners
+# sampling, equal 2048-step turns: the paper's protocol) or none (pamdp's and SB3's defaults).
+# Explicit settings win: +discrete.kwargs.X=... is merged over the preset's discrete block,
+# and the keys below that are null by default take the preset's value only when left null.
+preset: tuned
 seed: 0
-# PAMDP steps of the whole run, both agents together. The default is 40 turns of each PPO
-# (2048-step rollouts): about 4 minutes on one core.
-total_timesteps: 163840
-# PAMDP steps per agent turn: null (about 1000, rounded up to whole on-policy rollouts), one
-# integer for both, or [discrete, continuous]; the ratio is how the budget is split.
+# PAMDP steps of the whole run, both agents together; null: the preset's budget (100000 if
+# it has none).
+total_timesteps: null
+# PAMDP steps per agent turn: null (the preset's, else about 1000, rounded up to whole
+# on-policy rollouts), one integer for both, or [discrete, continuous]; the ratio is how the
+# budget is split.
 cycle_steps: null
+# Which partner explores while the other agent learns: discrete (the default), both (the
+# paper's protocol) or none (both greedy; the pair tends to lock in). null: the preset's.
+partner_exploration: null
+# Probability that the discrete partner picks k uniformly at random while the continuous agent
+# learns (a floor under its own exploration). null: the preset's, else 0.
+partner_epsilon: null
 n_envs: 1
 # Evaluate (deterministic policy, separate environment) every eval_freq PAMDP steps, at the
 # start and at the end; each evaluation also writes the resumable checkpoint.
@@ -40,8 +53,6 @@ device: cpu
 torch_threads: 1
 # Whether the continuous agent observes the one-hot of the chosen discrete action.
 include_action: true
-# Whether the partner explores while the other agent learns (default: it acts greedily).
-stochastic_partner: false
 # Also checkpoint the off-policy agents' replay buffers (large files, but a resumed SAC/DQN
 # keeps its experience instead of starting from an empty buffer).
 save_replay_buffer: false

@@ -1,0 +1,235 @@
+"""Hyperparameter presets for :class:`pamdp.HybridPolicy`, as data (rl-zoo3 style).
+
+A preset says, for one environment and one pair, everything a run needs beyond the choice of
+algorithms: the SB3 keyword arguments of each agent, the pair's coordination (turns, which
+partner explores) and the step budget it was tuned for. Three presets exist:
+
+- ``"tuned"``: read from ``pamdp/hyperparams/<env id>.yaml``. Each file has a ``default:`` block
+  that applies to every pair of that environment and one block per pair (``ppo-sac:``), merged
+  over the default key by key. Keys of a block: ``n_timesteps``, ``env_wrapper`` (a
+  ``module:Class`` wrapper applied to every environment of the run), ``hybrid``
+  (:class:`pamdp.HybridPolicy` keyword arguments), ``discrete`` and ``continuous`` (SB3
+  keyword arguments). ``pamdp tune`` writes blocks in this format.
+- ``"paper"``: the protocol of the paper's reference implementation, for every environment and
+  pair: SB3's defaults, both partners sampling (``partner_exploration="both"``) and equal
+  turns of 2048 steps.
+- ``"none"``: nothing; pamdp's and SB3's defaults.
+
+Example::
+
+    >>> import pamdp
+    >>> preset = pamdp.load_preset("Platform-v0", "ppo-sac")
+    >>> agent = pamdp.HybridPolicy("Platform-v0", **preset.policy_kwargs(), seed=0)
+    >>> agent.learn(preset.n_timesteps)                                  # doctest: +SKIP
+"""
+
+from __future__ import annotations
+
+import copy
+import importlib
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, field
+from importlib import resources
+from pathlib import Path
+from typing import Any
+
+import gymnasium as gym
+
+#: The names :func:`load_preset` accepts.
+PRESETS = ("tuned", "paper", "none")
+#: The keys a preset block may have.
+BLOCK_KEYS = ("n_timesteps", "env_wrapper", "hybrid", "discrete", "continuous")
+_PAPER: dict[str, Any] = {
+    "hybrid": {"partner_exploration": "both", "cycle_steps": 2048},
+}
+
+
+@dataclass(frozen=True)
+class Preset:
+    """The settings of one pair on one environment (see the module docstring).
+
+    :param name: which preset (``"tuned"``, ``"paper"``, ``"none"``).
+    :param env_id: the environment.
+    :param pair: ``"<discrete>-<continuous>"``, e.g. ``"ppo-sac"``.
+    :param n_timesteps: the PAMDP-step budget the preset was made for, or ``None``.
+    :param env_wrapper: ``"module:Class"`` of a wrapper for every environment, or ``None``.
+    :param hybrid: :class:`pamdp.HybridPolicy` keyword arguments.
+    :param discrete: SB3 keyword arguments of the discrete agent.
+    :param continuous: SB3 keyword arguments of the continuous agent.
+    :param source: the file it was read from, or ``None``.
+    :param tuned_pair: whether the file has a block for this pair (otherwise only its
+        ``default:`` block applied).
+    """
+
+    name: str
+    env_id: str
+    pair: str
+    n_timesteps: int | None = None
+    env_wrapper: str | None = None
+    hybrid: dict[str, Any] = field(default_factory=dict)
+    discrete: dict[str, Any] = field(default_factory=dict)
+    continuous: dict[str, Any] = field(default_factory=dict)
+    source: Path | None = None
+    tuned_pair: bool = False
+
+    @property
+    def algorithms(self) -> tuple[str, str]:
+        discrete, _, continuous = self.pair.partition("-")
+        return discrete, continuous
+
+    def policy_kwargs(self) -> dict[str, Any]:
+        """Keyword arguments of :class:`pamdp.HybridPolicy`: ``discrete``, ``continuous`` (as
+        ``(name, kwargs)``) and the coordination options."""
+        discrete, continuous = self.algorithms
+        kwargs = {k: _tuples(v) if k == "cycle_steps" else v for k, v in self.hybrid.items()}
+        return {
+            "discrete": (discrete, _sb3_arguments(self.discrete)),
+            "continuous": (continuous, _sb3_arguments(self.continuous)),
+            **kwargs,
+        }
+
+    def make_env(self, **kwargs: Any) -> gym.Env:
+        """One environment of this preset: ``gym.make(env_id)`` with its ``env_wrapper``."""
+        return self.env_factory(**kwargs)()
+
+    def env_factory(self, **kwargs: Any) -> Callable[[], gym.Env]:
+        """A picklable function making :meth:`make_env`'s environment."""
+        return env_factory(self.env_id, self.env_wrapper, kwargs)
+
+    def as_dict(self) -> dict[str, Any]:
+        """The block as it would appear in a preset file."""
+        block: dict[str, Any] = {}
+        if self.n_timesteps is not None:
+            block["n_timesteps"] = self.n_timesteps
+        if self.env_wrapper is not None:
+            block["env_wrapper"] = self.env_wrapper
+        for key in ("hybrid", "discrete", "continuous"):
+            block[key] = copy.deepcopy(getattr(self, key))
+        return block
+
+
+@dataclass(frozen=True)
+class _EnvFactory:
+    env_id: str
+    wrapper: str | None
+    kwargs: Mapping[str, Any]
+
+    def __call__(self) -> gym.Env:
+        importlib.import_module("pamdp")  # registers the environments in a fresh process
+        env = gym.make(self.env_id, **self.kwargs)
+        return import_object(self.wrapper)(env) if self.wrapper else env
+
+
+def env_factory(
+    env_id: str, wrapper: str | None = None, kwargs: Mapping[str, Any] | None = None
+) -> Callable[[], gym.Env]:
+    """A picklable function making ``gym.make(env_id, **kwargs)``, wrapped in ``wrapper``
+    (``"module:Class"``) if given."""
+    return _EnvFactory(env_id, wrapper, dict(kwargs or {}))
+
+
+def preset_file(env_id: str) -> Path:
+    """The tuned-preset file of ``env_id`` (it need not exist)."""
+    return Path(str(resources.files("pamdp") / "hyperparams" / f"{env_id}.yaml"))
+
+
+def load_preset(
+    env_id: str, pair: str, name: str = "tuned", path: str | Path | None = None
+) -> Preset:
+    """The preset ``name`` for ``pair`` on ``env_id``.
+
+    :param env_id: a registered environment id (``"Platform-v0"``).
+    :param pair: ``"<discrete>-<continuous>"`` (``"ppo-sac"``).
+    :param name: ``"tuned"``, ``"paper"`` or ``"none"``.
+    :param path: read the tuned preset from this file instead of the packaged one.
+    :raises ValueError: for an unknown preset name, a malformed pair, a missing tuned-preset
+        file, or a file whose blocks have unknown keys or values of the wrong type.
+    """
+    if name not in PRESETS:
+        raise ValueError(f"Unknown preset {name!r}; choose one of {list(PRESETS)}.")
+    if pair.count("-") != 1 or not all(pair.split("-")):
+        raise ValueError(
+            f"A pair is written '<discrete>-<continuous>' (e.g. 'ppo-sac'), got {pair!r}."
+        )
+    if name == "none":
+        return Preset(name, env_id, pair)
+    if name == "paper":
+        return Preset(name, env_id, pair, **copy.deepcopy(_PAPER))
+    source = Path(path) if path is not None else preset_file(env_id)
+    blocks = read_preset_file(source)
+    merged = _merge(blocks.get("default", {}), blocks.get(pair, {}))
+    return Preset(name, env_id, pair, **merged, source=source, tuned_pair=pair in blocks)
+
+
+def read_preset_file(path: str | Path) -> dict[str, dict[str, Any]]:
+    """The blocks of a preset file, checked.
+
+    :raises ValueError: naming the file and the problem.
+    """
+    import yaml
+
+    path = Path(path)
+    if not path.exists():
+        available = sorted(p.stem for p in preset_file("x").parent.glob("*.yaml"))
+        raise ValueError(
+            f"No tuned preset for this environment: {path} does not exist (presets exist for "
+            f"{available}). Use preset=paper or preset=none, or write one with `pamdp tune`."
+        )
+    try:
+        blocks = yaml.safe_load(path.read_text(encoding="utf-8")) or {}
+    except yaml.YAMLError as e:
+        raise ValueError(f"{path} is not valid YAML: {e}") from e
+    if not isinstance(blocks, dict):
+        raise ValueError(f"{path} must map 'default' and pair names to blocks.")
+    for pair, block in blocks.items():
+        _check_block(path, pair, block)
+    return blocks
+
+
+def _check_block(path: Path, pair: str, block: Any) -> None:
+    where = f"{path}, block {pair!r}"
+    if not isinstance(block, dict):
+        raise ValueError(f"{where}: must be a mapping of {list(BLOCK_KEYS)}.")
+    unknown = sorted(set(block) - set(BLOCK_KEYS))
+    if unknown:
+        raise ValueError(f"{where}: unknown key {unknown[0]!r}; a block has {list(BLOCK_KEYS)}.")
+    for key in ("hybrid", "discrete", "continuous"):
+        if not isinstance(block.get(key, {}), dict):
+            raise ValueError(f"{where}: {key} must be a mapping of keyword arguments.")
+    steps = block.get("n_timesteps")
+    if steps is not None and (not isinstance(steps, int) or isinstance(steps, bool) or steps < 1):
+        raise ValueError(f"{where}: n_timesteps must be a positive integer, got {steps!r}.")
+    wrapper = block.get("env_wrapper")
+    if wrapper is not None and (not isinstance(wrapper, str) or ":" not in wrapper):
+        raise ValueError(f"{where}: env_wrapper must be 'module:Class', got {wrapper!r}.")
+
+
+def _merge(default: Mapping[str, Any], block: Mapping[str, Any]) -> dict[str, Any]:
+    merged = copy.deepcopy(dict(default))
+    for key, value in block.items():
+        if isinstance(value, dict) and isinstance(merged.get(key), dict):
+            merged[key] = {**merged[key], **copy.deepcopy(value)}
+        else:
+            merged[key] = copy.deepcopy(value)
+    return merged
+
+
+def import_object(qualified: str) -> Any:
+    """``module:name`` → the object.
+
+    :raises ValueError: if it cannot be imported.
+    """
+    module, _, name = qualified.partition(":")
+    try:
+        return getattr(importlib.import_module(module), name)
+    except (ImportError, AttributeError, ValueError) as e:
+        raise ValueError(f"Cannot import {qualified!r}: {e}") from e
+
+
+def _tuples(value: Any) -> Any:
+    return tuple(value) if isinstance(value, list) else value
+
+
+def _sb3_arguments(kwargs: Mapping[str, Any]) -> dict[str, Any]:
+    # YAML has no tuples, and SB3 wants some arguments (train_freq) as tuples.
+    return {k: _tuples(v) if k == "train_freq" else copy.deepcopy(v) for k, v in kwargs.items()}
