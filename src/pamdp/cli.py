@@ -1,4 +1,4 @@
-"""The ``pamdp`` command: ``pamdp train``, ``pamdp report`` and ``pamdp enjoy``."""
+"""The ``pamdp`` command: ``pamdp train``, ``pamdp report``, ``pamdp enjoy`` and ``pamdp tune``."""
 
 from __future__ import annotations
 
@@ -14,6 +14,7 @@ commands:
   train    train one run, or a sweep with -m (a Hydra app: `pamdp train --help`)
   report   tables and figures from sweep directories (`pamdp report --help`)
   enjoy    watch or record a trained run (`pamdp enjoy --help`)
+  tune     tune a pair's hyperparameters with Optuna (`pamdp tune --help`)
 
 examples:
   pamdp train                                   # hybrid PPO-PPO on Platform
@@ -21,6 +22,7 @@ examples:
   pamdp train -m discrete=dqn,ppo continuous=sac,td3 seed='range(5)'
   pamdp report multirun/default
   pamdp enjoy runs/default/Platform-v0/hybrid-ppo-ppo/seed0 --record platform.gif
+  pamdp tune --env Platform-v0 --pair ppo-sac --budget 100000 --n-trials 50 --n-jobs 2
 """
 
 
@@ -42,7 +44,13 @@ def _enjoy(argv: list[str]) -> int:
     return enjoy.main(argv)
 
 
-COMMANDS = {"train": _train, "report": _report, "enjoy": _enjoy}
+def _tune(argv: list[str]) -> int:
+    from pamdp.experiments import tune
+
+    return tune.main(argv)
+
+
+COMMANDS = {"train": _train, "report": _report, "enjoy": _enjoy, "tune": _tune}
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -63,7 +71,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     if command is None:
         print(USAGE, end="", file=sys.stderr)
         print(
-            f"pamdp: error: unknown command {args[0]!r} (choose from train, report, enjoy)",
+            f"pamdp: error: unknown command {args[0]!r} (choose from train, report, enjoy, tune)",
             file=sys.stderr,
         )
         return 2

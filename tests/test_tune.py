@@ -1,0 +1,389 @@
+"""``pamdp tune``: search spaces, studies in a journal file, resuming, dead workers, pruning
+and input errors, on the three-step bandit with budgets of a few hundred steps."""
+
+from __future__ import annotations
+
+import math
+import os
+import re
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import optuna
+import pytest
+import yaml
+from optuna.trial import TrialState
+
+from pamdp.algorithms import algorithm_names
+from pamdp.evaluation import Evaluation
+from pamdp.experiments import tune as T
+from pamdp.hybrid import HybridPolicy
+
+ENV = "PamdpBandit-v0"
+# Tiny but real: 3-step episodes, a few hundred PAMDP steps per trial.
+FAST = {"budget": 300, "eval_freq": 150, "n_eval_episodes": 3, "device": "cpu"}
+HEADER = re.compile(
+    r"^# Tuned by `pamdp tune` \((?P<study>\S+), trial (?P<trial>\d+), "
+    r"objective=(?P<value>\S+), budget (?P<budget>\d+), seeds (?P<seeds>\d+)\)$"
+)
+
+
+@pytest.fixture(autouse=True)
+def _quiet_optuna() -> None:
+    optuna.logging.set_verbosity(optuna.logging.WARNING)
+
+
+def _journal(path: Path, name: str) -> optuna.Study:
+    return optuna.load_study(study_name=name, storage=T.make_storage(path))
+
+
+def _states(study: optuna.Study) -> dict[str, int]:
+    counts: dict[str, int] = {}
+    for trial in study.get_trials(deepcopy=False):
+        counts[trial.state.name] = counts.get(trial.state.name, 0) + 1
+    return counts
+
+
+# --- search spaces ------------------------------------------------------------------------
+PARTNER = {"discrete": "ppo", "continuous": "sac"}
+
+
+@pytest.mark.parametrize(
+    ("name", "role"),
+    [(n, r) for n in T.SAMPLERS for r in ("discrete", "continuous") if n in algorithm_names(r)],
+)
+def test_search_space_gives_valid_sb3_kwargs(name: str, role: str) -> None:
+    """Each space's samples build a HybridPolicy, are prefixed by the role, survive YAML
+    unchanged, and reach the SB3 model."""
+    study = optuna.create_study(sampler=optuna.samplers.RandomSampler(seed=0))
+    other = "continuous" if role == "discrete" else "discrete"
+    for _ in range(3):
+        trial = study.ask()
+        kwargs = T.SAMPLERS[name](trial, role)
+        assert trial.params and all(p.startswith(f"{role}.") for p in trial.params)
+        assert yaml.safe_load(yaml.safe_dump(kwargs)) == kwargs  # lists, ints, floats, strs
+        if "train_freq" in kwargs:
+            assert type(kwargs["train_freq"]) is int
+        specs = {role: (name, kwargs), other: PARTNER[other]}
+        policy = HybridPolicy(ENV, specs["discrete"], specs["continuous"], seed=0, device="cpu")
+        model = policy.models[role]
+        assert model.learning_rate == kwargs["learning_rate"]
+        assert model.gamma == kwargs["gamma"]
+        arch = kwargs["policy_kwargs"]["net_arch"]
+        assert model.policy_kwargs["net_arch"] == arch
+        policy.close()
+        study.tell(trial, 0.0)
+
+
+def test_hybrid_space_and_pair_names_do_not_collide() -> None:
+    study = optuna.create_study(sampler=optuna.samplers.RandomSampler(seed=1))
+    for _ in range(10):
+        trial = study.ask()
+        hyper = T.sample_hyperparams(trial, "ppo-ppo")  # same algorithm twice: no clash
+        hybrid = hyper["hybrid"]
+        d, c = hybrid["cycle_steps"]
+        assert isinstance(hybrid["cycle_steps"], list)
+        assert d in (512, 1024, 2048) and c // d in (1, 2, 3) and c % d == 0
+        assert hybrid["partner_exploration"] in ("discrete", "both")
+        assert 0.0 <= hybrid["partner_epsilon"] <= 0.3
+        assert {p.split(".")[0] for p in trial.params} == {"hybrid", "discrete", "continuous"}
+        study.tell(trial, 0.0)
+
+
+# --- studies ------------------------------------------------------------------------------
+def test_study_in_journal_file_resumes_and_writes_a_trainable_preset(tmp_path: Path) -> None:
+    storage = tmp_path / "study.log"
+    study = T.tune(ENV, "dqn-sac", n_trials=2, storage=storage, study_name="s", **FAST)
+    assert storage.is_file() and _states(study) == {"COMPLETE": 2}
+    best = study.best_trial
+    assert best.user_attrs["seed_0.mean_return"] == pytest.approx(best.value)
+    assert best.user_attrs["seed_0.success_rate"] is None  # the bandit reports no success
+    assert study.user_attrs["settings"]["metric"] == "mean_return"
+
+    # Resuming counts the study's trials: 3 in total, not 2 + 3; new trials sample anew.
+    study = T.tune(ENV, "dqn-sac", n_trials=3, storage=storage, study_name="s", **FAST)
+    assert _states(_journal(storage, "s")) == {"COMPLETE": 3}
+    first, *_, last = study.trials
+    assert last.params != first.params
+    # A study that is done starts no trial; the extra worker process (n_jobs) finds it done.
+    study = T.tune(ENV, "dqn-sac", n_trials=3, n_jobs=2, storage=storage, study_name="s", **FAST)
+    assert len(study.trials) == 3
+    # Resuming with other settings would mix objectives.
+    with pytest.raises(ValueError, match="budget 300 -> 600"):
+        T.tune(
+            ENV, "dqn-sac", n_trials=3, storage=storage, study_name="s", **{**FAST, "budget": 600}
+        )
+
+    written = T.write_report(study, tmp_path / "out")
+    assert set(written) == {"best.yaml", "trials.csv", "report.md", "history.png", "importance.png"}
+    text = (tmp_path / "out" / "best.yaml").read_text()
+    match = HEADER.match(text.splitlines()[0])
+    assert match, text.splitlines()[0]
+    assert match["study"] == "s" and int(match["trial"]) == study.best_trial.number
+    assert float(match["value"]) == pytest.approx(study.best_value, rel=1e-5)
+    assert (match["budget"], match["seeds"]) == ("300", "1")
+    preset = yaml.safe_load(text)
+    assert list(preset) == ["dqn-sac"]
+    entry = preset["dqn-sac"]
+    assert list(entry) == ["n_timesteps", "hybrid", "discrete", "continuous"]
+    assert entry["n_timesteps"] == 300
+    assert list(entry["hybrid"]) == ["cycle_steps", "partner_exploration", "partner_epsilon"]
+    assert re.search(r"^    cycle_steps: \[\d+, \d+\]$", text, re.M)
+    assert re.search(r"^      net_arch: \[\d+, \d+\]$", text, re.M)
+    assert entry["discrete"]["learning_rate"] == study.best_params["discrete.learning_rate"]
+    # The preset trains as it is.
+    policy = HybridPolicy(
+        ENV, ("dqn", entry["discrete"]), ("sac", entry["continuous"]), seed=0, **entry["hybrid"]
+    )
+    policy.learn(30)
+    policy.close()
+
+    report = (tmp_path / "out" / "report.md").read_text()
+    assert "| COMPLETE | 3 |" in report and "importance.png" in report
+    csv = (tmp_path / "out" / "trials.csv").read_text().splitlines()
+    assert len(csv) == 4 and "params_discrete.learning_rate" in csv[0]
+
+
+def test_report_of_a_study_without_enough_trials(tmp_path: Path) -> None:
+    study = T.tune(ENV, "ppo-ppo", n_trials=1, **FAST)  # in memory
+    written = T.write_report(study, tmp_path)
+    assert "importance.png" not in written and "best.yaml" in written
+    assert "Parameter importance skipped" in (tmp_path / "report.md").read_text()
+
+
+def test_killed_worker_is_failed_and_retried_when_the_study_resumes(tmp_path: Path) -> None:
+    storage, out = tmp_path / "study.log", tmp_path / "out"
+    args = [
+        *("--env", ENV, "--pair", "ppo-ppo", "--budget", "600", "--eval-freq", "300"),
+        *("--eval-episodes", "3", "--n-trials", "2", "--device", "cpu", "--pruner", "none"),
+        *("--storage", str(storage), "--study-name", "k", "--output", str(out), "--quiet"),
+    ]
+    worker = subprocess.Popen(
+        [sys.executable, "-m", "pamdp.experiments.tune", *args],
+        env={**os.environ, "OMP_NUM_THREADS": "1"},
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.PIPE,
+    )
+    deadline = time.monotonic() + 120
+    try:
+        while True:  # until a trial trains (its worker recorded, all its parameters sampled)
+            assert worker.poll() is None, worker.stderr.read().decode()
+            assert time.monotonic() < deadline, "no trial started"
+            if storage.exists():
+                study = _journal(storage, "k") if _has_study(storage) else None
+                running = study and study.get_trials(states=(TrialState.RUNNING,))
+                if running and "hyperparams" in running[0].user_attrs:
+                    break
+            time.sleep(0.05)
+    finally:
+        worker.send_signal(signal.SIGKILL)
+        worker.wait()
+        worker.stderr.close()
+    stale = _journal(storage, "k").trials[running[0].number]
+    assert stale.state == TrialState.RUNNING and T._WORKER_ATTR in stale.system_attrs
+
+    assert T.main(args) == 0
+    study = _journal(storage, "k")
+    trials = study.trials
+    assert trials[stale.number].state == TrialState.FAIL
+    retries = [t for t in trials if t.system_attrs.get("failed_trial") == stale.number]
+    assert len(retries) == 1 and retries[0].state == TrialState.COMPLETE
+    assert retries[0].params == stale.params
+    assert T.count_trials(study) == (2, 0)
+    assert sum(t.state == TrialState.COMPLETE for t in trials) == 2
+    assert (out / "best.yaml").is_file()
+
+
+def _has_study(storage: Path) -> bool:
+    return bool(optuna.get_all_study_names(T.make_storage(storage)))
+
+
+def test_stale_trials_by_heartbeat_and_dead_process(tmp_path: Path) -> None:
+    """Trials of dead workers become FAIL and are queued again; live ones are left alone."""
+    study = optuna.create_study(study_name="h", storage=T.make_storage(tmp_path / "h.log"))
+    storage = study._storage
+    done = subprocess.run(
+        [sys.executable, "-c", "import os; print(os.getpid())"],
+        check=True,
+        capture_output=True,
+        text=True,
+    )
+    me = T._worker_identity()
+    workers = {
+        "dead_here": {**me, "pid": int(done.stdout), "start": None},
+        "silent_elsewhere": {**me, "machine": "other-host"},
+        "alive_elsewhere": {**me, "machine": "other-host"},
+    }
+    trials = {}
+    for name, worker in workers.items():
+        trial = study.ask()
+        trial.suggest_float("x", 0.0, 1.0)
+        storage.set_trial_system_attr(trial._trial_id, T._WORKER_ATTR, worker)
+        storage.set_trial_system_attr(trial._trial_id, T._HEARTBEAT_ATTR, time.time())
+        trials[name] = trial.number
+    time.sleep(1.5)  # past the grace period of 1 s, except for the one that beats again:
+    alive_id = study.trials[trials["alive_elsewhere"]]._trial_id
+    storage.set_trial_system_attr(alive_id, T._HEARTBEAT_ATTR, time.time())
+    failed = T.fail_stale_trials(study, grace_period=1)
+    assert sorted(failed) == sorted([trials["dead_here"], trials["silent_elsewhere"]])
+    states = {name: study.trials[n].state for name, n in trials.items()}
+    assert states == {
+        "dead_here": TrialState.FAIL,
+        "silent_elsewhere": TrialState.FAIL,
+        "alive_elsewhere": TrialState.RUNNING,
+    }
+    waiting = study.get_trials(states=(TrialState.WAITING,))
+    assert sorted(t.system_attrs["failed_trial"] for t in waiting) == sorted(failed)
+    assert all(T._WORKER_ATTR not in t.system_attrs for t in waiting)
+    # A retried failure is replaced by its retry: 0 finished, 1 running.
+    assert T.count_trials(study) == (0, 1)
+    assert T.fail_stale_trials(study, grace_period=60) == []  # the live one is left alone
+    # Retries stop after max_retry failures of the same original trial.
+    retry = study.trials[-1]
+    T.retry_trial(study, retry, max_retry=1)
+    assert len(study.trials) == 5
+
+
+# --- pruning and failures -----------------------------------------------------------------
+class _PruneAfterFirstReport(optuna.pruners.BasePruner):
+    def prune(self, study: optuna.Study, trial: optuna.trial.FrozenTrial) -> bool:
+        return len(trial.intermediate_values) >= 2
+
+
+def test_pruned_trial_stops_training() -> None:
+    settings = T._make_settings(
+        ENV,
+        "ppo-ppo",
+        n_trials=1,
+        n_seeds=2,
+        metric="auto",
+        storage=None,
+        study_name=None,
+        timeout=None,
+        n_jobs=1,
+        sampler_seed=0,
+        n_startup_trials=0,
+        pruner="median",
+        warmup_fraction=0.0,
+        heartbeat_interval=60,
+        grace_period=None,
+        max_retry=2,
+        **{**FAST, "budget": 600, "eval_freq": 100},
+    )
+    study = optuna.create_study(direction="maximize", pruner=_PruneAfterFirstReport())
+    study.optimize(T._Objective(settings, own_heartbeat=False), n_trials=1)
+    trial = study.trials[0]
+    assert trial.state == TrialState.PRUNED
+    assert sorted(trial.intermediate_values) == [0, 100]  # stopped at the 2nd evaluation
+    assert "seed_1.mean_return" not in trial.user_attrs  # the second seed never ran
+
+    pruner = T._make_pruner(settings)
+    assert isinstance(pruner, optuna.pruners.MedianPruner)
+
+
+def test_median_pruner_prunes_a_poor_trial() -> None:
+    settings = T._make_settings(
+        ENV,
+        "ppo-ppo",
+        n_trials=1,
+        n_seeds=1,
+        metric="auto",
+        storage=None,
+        study_name=None,
+        timeout=None,
+        n_jobs=1,
+        sampler_seed=0,
+        n_startup_trials=2,
+        pruner="median",
+        warmup_fraction=0.25,
+        heartbeat_interval=60,
+        grace_period=None,
+        max_retry=2,
+        **FAST,
+    )
+    study = optuna.create_study(direction="maximize", pruner=T._make_pruner(settings))
+
+    def objective(trial: optuna.Trial) -> float:
+        level = trial.suggest_float("level", 0.0, 1.0)
+        for step in (0, 100, 200, 300):
+            trial.report(level, step)
+            if trial.should_prune():
+                raise optuna.TrialPruned()
+        return level
+
+    for level in (0.9, 0.8, 0.1):
+        study.enqueue_trial({"level": level})
+    study.optimize(objective, n_trials=3)
+    assert [t.state for t in study.trials] == [TrialState.COMPLETE] * 2 + [TrialState.PRUNED]
+    assert sorted(study.trials[2].intermediate_values) == [0, 100]  # warm-up: 75 steps
+
+
+def test_invalid_hyperparameters_are_pruned_and_nan_fails(monkeypatch: pytest.MonkeyPatch) -> None:
+    def invalid_ppo(trial: optuna.Trial, prefix: str) -> dict:
+        trial.suggest_float(f"{prefix}.x", 0.0, 1.0)
+        return {"n_steps": 1}  # SB3: "`n_steps * n_envs` must be greater than 1"
+
+    monkeypatch.setitem(T.SAMPLERS, "ppo", invalid_ppo)
+    study = T.tune(ENV, "ppo-ppo", n_trials=2, **FAST)
+    assert _states(study) == {"PRUNED": 2}
+    assert all("n_steps" in t.user_attrs["error"] for t in study.trials)
+
+    monkeypatch.undo()
+    nan = Evaluation(np.array([math.nan]), np.array([3]), np.array([]))
+    monkeypatch.setattr(T._Objective, "_train", lambda self, *a, **k: nan)
+    study = T.tune(ENV, "ppo-ppo", n_trials=2, **FAST)  # failures count: the study ends
+    assert _states(study) == {"FAIL": 2}
+    assert study.trials[0].user_attrs["error"] == "the objective is nan"
+
+
+# --- input errors -------------------------------------------------------------------------
+@pytest.mark.parametrize(
+    ("kwargs", "message"),
+    [
+        ({"pair": "sac-ppo"}, "'sac' cannot be the discrete half"),
+        ({"pair": "ppo-dqn"}, "'dqn' cannot be the continuous half"),
+        ({"pair": "foo-sac"}, "No search space for algorithm 'foo'"),
+        ({"pair": "ppo"}, "DISCRETE-CONTINUOUS"),
+        ({"budget": 0}, "budget must be a positive"),
+        ({"metric": "reward"}, "Unknown metric 'reward'"),
+        ({"metric": "success_rate"}, "does not report is_success"),
+        ({"env_id": "NoSuchEnv-v0"}, "Unknown environment 'NoSuchEnv-v0'"),
+        ({"n_jobs": 2}, "n_jobs > 1 needs a storage"),
+    ],
+)
+def test_bad_input_is_a_clear_value_error(kwargs: dict, message: str) -> None:
+    call = {"env_id": ENV, "pair": "ppo-sac", "budget": 300, "n_trials": 1, **kwargs}
+    with pytest.raises(ValueError, match=re.escape(message)):
+        T.tune(call.pop("env_id"), call.pop("pair"), **call)
+
+
+@pytest.mark.parametrize(
+    ("args", "message"),
+    [
+        (["--pair", "sac-ppo"], "cannot be the discrete half"),
+        (["--pair", "foo-sac"], "No search space"),
+        (["--pair", "ppo-sac", "--budget", "-5"], "budget must be a positive"),
+        (["--pair", "ppo-sac", "--report-only"], "No study storage at"),
+    ],
+)
+def test_main_exits_2_with_one_line(
+    args: list[str], message: str, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    assert T.main(["--env", ENV, "--output", str(tmp_path / "o"), *args]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.startswith("pamdp tune: error:") and message in err and "\n" not in err
+
+
+def test_cli_knows_tune(capsys: pytest.CaptureFixture[str]) -> None:
+    from pamdp import cli
+
+    assert cli.main(["tune", "--metric", "nonsense", "--env", ENV, "--pair", "ppo-sac"]) == 2
+    assert "invalid choice" in capsys.readouterr().err
+    assert cli.main(["nope"]) == 2
+    assert "tune" in capsys.readouterr().err
+    assert cli.main(["--help"]) == 0
+    assert "tune" in capsys.readouterr().out
