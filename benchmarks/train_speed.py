@@ -1,7 +1,8 @@
 """Training speed of HybridPolicy: PAMDP steps per second and where the time goes.
 
-For each pair and number of environments, trains for a fixed budget with SB3's defaults and
-splits the wall time into
+For each pair and number of environments, trains for a fixed budget with a preset
+(:mod:`pamdp.presets`; ``--preset none`` for SB3's defaults), optionally with some SB3 keyword
+arguments changed (``--continuous-kwargs '{"train_freq": 2}'``), and splits the wall time into
 
 - **env**: inside the PAMDP environments' ``step``/``reset``;
 - **SB3**: inside the two SB3 learners (rollout collection, gradient steps) and the
@@ -9,12 +10,14 @@ splits the wall time into
 - **framework**: everything else: the views (building actions, one-hot, caching) and the
   hand-overs between turns. This is pamdp's overhead.
 
-Run: ``python benchmarks/train_speed.py [--steps 3000] [--pairs dqn-sac ppo-ppo] [--n-envs 1 4]``
+Run: ``python benchmarks/train_speed.py [--steps 4096] [--pairs ppo-sac dqn-sac] [--n-envs 1 4]
+[--preset tuned|paper|none] [--discrete-kwargs JSON] [--continuous-kwargs JSON]``
 """
 
 from __future__ import annotations
 
 import argparse
+import json
 import time
 from collections.abc import Callable
 from typing import Any
@@ -51,11 +54,25 @@ class TimedEnv(gym.Wrapper):
         return self.timer.wrap(self.env.reset)(**kwargs)
 
 
-def measure(env_id: str, pair: str, n_envs: int, steps: int, seed: int) -> dict[str, float]:
-    discrete, continuous = pair.split("-")
+def measure(
+    env_id: str,
+    pair: str,
+    n_envs: int,
+    steps: int,
+    seed: int,
+    preset: str = "tuned",
+    overrides: dict[str, dict[str, Any]] | None = None,
+) -> dict[str, float]:
+    from pamdp.presets import load_preset
+
+    settings = load_preset(env_id, pair, preset)
+    kwargs = settings.policy_kwargs()
+    for role, extra in (overrides or {}).items():
+        kwargs[role] = (kwargs[role][0], {**kwargs[role][1], **extra})
+    make_env = settings.env_factory()
     TimedEnv.timer = Timer()
     agent = pamdp.HybridPolicy(
-        lambda: TimedEnv(gym.make(env_id)), discrete, continuous, n_envs=n_envs, seed=seed
+        lambda: TimedEnv(make_env()), n_envs=n_envs, seed=seed, **kwargs
     )
     views, partners, learn = Timer(), Timer(), Timer()
     for view in agent.views.values():
@@ -86,19 +103,25 @@ def measure(env_id: str, pair: str, n_envs: int, steps: int, seed: int) -> dict[
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--env", default="Platform-v0")
-    parser.add_argument("--pairs", nargs="+", default=["dqn-sac", "ppo-ppo"])
+    parser.add_argument("--pairs", nargs="+", default=["ppo-sac", "dqn-sac"])
+    parser.add_argument("--preset", default="tuned", choices=("tuned", "paper", "none"))
+    parser.add_argument("--discrete-kwargs", type=json.loads, default={})
+    parser.add_argument("--continuous-kwargs", type=json.loads, default={})
     parser.add_argument("--n-envs", nargs="+", type=int, default=[1, 4])
     parser.add_argument("--steps", type=int, default=4096)
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--threads", type=int, default=1)
     args = parser.parse_args()
     torch.set_num_threads(args.threads)
-    print(f"{args.env}, {args.steps} PAMDP steps per row, {args.threads} torch thread(s)\n")
+    overrides = {"discrete": args.discrete_kwargs, "continuous": args.continuous_kwargs}
+    changed = {k: v for k, v in overrides.items() if v}
+    print(f"{args.env}, preset={args.preset} {changed or ''}, {args.steps} PAMDP steps per row, "
+          f"{args.threads} torch thread(s)\n")
     print("| pair | n_envs | PAMDP steps/s | env | SB3 agents | framework |")
     print("|---|---:|---:|---:|---:|---:|")
     for pair in args.pairs:
         for n_envs in args.n_envs:
-            r = measure(args.env, pair, n_envs, args.steps, args.seed)
+            r = measure(args.env, pair, n_envs, args.steps, args.seed, args.preset, overrides)
             print(
                 f"| {pair.upper()} | {n_envs} | {r['steps/s']:.0f} | {r['env']:.0%} | "
                 f"{r['sb3']:.0%} | {r['framework']:.1%} |",

@@ -12,6 +12,7 @@ import importlib
 from typing import TYPE_CHECKING, Any
 
 from pamdp.envs import register_envs
+from pamdp.presets import Preset, load_preset
 from pamdp.spaces import ParameterLayout, check_pamdp_action_space
 from pamdp.wrappers import GoalObservationWrapper, PamdpToMdp, SharedParameters
 
@@ -44,9 +45,11 @@ __all__ = [
     "PamdpToMdpView",
     "ParameterLayout",
     "ParameterView",
+    "Preset",
     "SharedParameters",
     "__version__",
     "check_pamdp_action_space",
+    "load_preset",
     "make_views",
 ]
 

@@ -1,6 +1,6 @@
 # `pamdp train`: one run, or with -m a sweep of runs (one per combination of the values).
 #
-#   pamdp train                                          # the default: hybrid PPO-PPO on Platform
+#   pamdp train                                          # the default: hybrid PPO-SAC on Platform
 #   pamdp train env=goal discrete=dqn continuous=sac seed=3 total_timesteps=200000
 #   pamdp train +discrete.kwargs.learning_rate=3e-4      # any SB3 constructor argument
 #   pamdp train -m discrete=dqn,ppo continuous=sac,td3 seed='range(5)'
@@ -12,11 +12,9 @@ defaults:
   - train_schema
   - env: platform
   - algo: hybrid
-  # PPO-PPO: of the pairs measured with SB3 defaults on Platform it gets furthest in the
-  # default budget (mean return 0.88-0.91 in 4-5 min; SAC/TD3 pairs reach about 0.44 at
-  # 100 steps/s). Like every pair here it has 0 % success that early: judge by the success rate.
+  # PPO-SAC with its tuned preset: the pair that solves Platform fastest here (README, Results).
   - discrete: ppo
-  - continuous: ppo
+  - continuous: sac
   # -m runs jobs in local processes, one per core (hydra.launcher.n_jobs=N for fewer).
   - override hydra/launcher: joblib
   - _self_
@@ -47,7 +45,7 @@ n_envs: 1
 # Evaluate (deterministic policy, separate environment) every eval_freq PAMDP steps, at the
 # start and at the end; each evaluation also writes the resumable checkpoint.
 eval_freq: 10000
-n_eval_episodes: 20
+n_eval_episodes: 100
 device: cpu
 # torch.set_num_threads: one thread per run is fastest when runs share the cores.
 torch_threads: 1

@@ -1,0 +1,190 @@
+"""Presets as data: the packaged files, merging, the runner's resolution, and bad files."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import gymnasium as gym
+import pytest
+import yaml
+from hydra import compose, initialize_config_dir
+
+import pamdp
+from pamdp.experiments import train
+from pamdp.presets import PRESETS, load_preset, preset_file, read_preset_file
+
+PACKAGED = sorted(preset_file("x").parent.glob("*.yaml"))
+PAIRS = [
+    (path.stem, pair)
+    for path in PACKAGED
+    for pair in read_preset_file(path)
+    if pair != "default"
+]
+
+
+def compose_train(*overrides: str):
+    with initialize_config_dir(str(train.CONFIG_DIR), version_base="1.3"):
+        return compose("train", overrides=list(overrides))
+
+
+def test_every_environment_has_a_preset_file():
+    assert {p.stem for p in PACKAGED} >= {"Platform-v0", "Goal-v0", "PamdpBandit-v0"}
+
+
+@pytest.mark.parametrize(("env_id", "pair"), PAIRS)
+def test_every_packaged_block_builds_its_pair(env_id, pair):
+    preset = load_preset(env_id, pair)
+    assert preset.tuned_pair and preset.n_timesteps and preset.n_timesteps > 0
+    agent = pamdp.HybridPolicy(preset.env_factory(), **preset.policy_kwargs(), seed=0)
+    assert agent.observation_space == preset.make_env().observation_space
+    for role in ("discrete", "continuous"):
+        model = agent.models[role]
+        for key, value in getattr(preset, role).items():
+            if key == "policy_kwargs":
+                for name, v in value.items():
+                    assert model.policy_kwargs[name] == v
+            elif key in ("learning_rate", "ent_coef"):
+                continue  # SB3 turns these into schedules and tensors
+            else:
+                assert getattr(model, key) == (tuple(v) if isinstance((v := value), list) else v)
+    agent.close()
+
+
+def test_pair_blocks_merge_over_the_default_block(tmp_path):
+    path = tmp_path / "Mine-v0.yaml"
+    path.write_text(
+        yaml.safe_dump(
+            {
+                "default": {"hybrid": {"partner_epsilon": 0.1, "cycle_steps": [8, 16]},
+                            "continuous": {"gamma": 0.9}},
+                "dqn-sac": {"n_timesteps": 500, "hybrid": {"cycle_steps": [4, 4]},
+                            "continuous": {"batch_size": 32}},
+            }
+        )
+    )
+    preset = load_preset("Mine-v0", "dqn-sac", path=path)
+    assert preset.hybrid == {"partner_epsilon": 0.1, "cycle_steps": [4, 4]}
+    assert preset.continuous == {"gamma": 0.9, "batch_size": 32}
+    assert preset.n_timesteps == 500 and preset.tuned_pair
+    kwargs = preset.policy_kwargs()
+    assert kwargs["cycle_steps"] == (4, 4)
+    assert kwargs["continuous"] == ("sac", {"gamma": 0.9, "batch_size": 32})
+
+    other = load_preset("Mine-v0", "ppo-td3", path=path)
+    assert not other.tuned_pair and other.hybrid["cycle_steps"] == [8, 16]
+
+
+def test_paper_and_none_presets():
+    paper = load_preset("Anything-v0", "dqn-sac", "paper")
+    assert paper.hybrid == {"partner_exploration": "both", "cycle_steps": 2048}
+    assert paper.discrete == paper.continuous == {}
+    none = load_preset("Anything-v0", "dqn-sac", "none")
+    assert none.policy_kwargs() == {"discrete": ("dqn", {}), "continuous": ("sac", {})}
+
+
+def test_the_goal_preset_observes_the_published_features():
+    preset = load_preset("Goal-v0", "ppo-sac")
+    env = preset.make_env()
+    assert isinstance(env, pamdp.GoalObservationWrapper)
+    assert env.observation_space.shape == (17,)
+
+
+@pytest.mark.parametrize(
+    ("content", "message"),
+    [
+        ("ppo-sac: {hybird: {}}", "unknown key 'hybird'"),
+        ("ppo-sac: {discrete: [1, 2]}", "discrete must be a mapping"),
+        ("ppo-sac: {n_timesteps: -5}", "n_timesteps must be a positive integer"),
+        ("ppo-sac: {n_timesteps: true}", "n_timesteps must be a positive integer"),
+        ("ppo-sac: {env_wrapper: NoColon}", "env_wrapper must be 'module:Class'"),
+        ("ppo-sac: 3", "must be a mapping"),
+        ("[1, 2]", "must map 'default' and pair names"),
+        ("ppo-sac: {discrete: {a: 1}", "not valid YAML"),
+    ],
+)
+def test_malformed_preset_files_are_refused_naming_the_file(tmp_path, content, message):
+    path = tmp_path / "Bad-v0.yaml"
+    path.write_text(content)
+    with pytest.raises(ValueError, match=message) as error:
+        load_preset("Bad-v0", "ppo-sac", path=path)
+    assert str(path) in str(error.value)
+
+
+def test_unknown_presets_pairs_and_environments_are_refused():
+    with pytest.raises(ValueError, match="Unknown preset 'tunned'"):
+        load_preset("Platform-v0", "ppo-sac", "tunned")
+    with pytest.raises(ValueError, match="'<discrete>-<continuous>'"):
+        load_preset("Platform-v0", "ppo_sac")
+    with pytest.raises(ValueError, match="No tuned preset for this environment"):
+        load_preset("Unknown-v9", "ppo-sac")
+    assert set(PRESETS) == {"tuned", "paper", "none"}
+
+
+# --- the runner ---------------------------------------------------------------------------------
+def test_the_runner_fills_in_the_preset_and_explicit_settings_win():
+    resolved = train.apply_preset(compose_train("env=goal"))
+    preset = load_preset("Goal-v0", "ppo-sac")
+    assert resolved.env.wrapper == preset.env_wrapper
+    assert resolved.total_timesteps == preset.n_timesteps
+    assert resolved.cycle_steps == preset.hybrid["cycle_steps"]
+    assert dict(resolved.continuous.kwargs) == {
+        k: v for k, v in preset.continuous.items() if k != "policy_kwargs"
+    } | {"policy_kwargs": preset.continuous["policy_kwargs"]}
+
+    explicit = train.apply_preset(
+        compose_train(
+            "env=goal",
+            "total_timesteps=1234",
+            "partner_epsilon=0.0",
+            "+continuous.kwargs.learning_rate=0.01",
+            "+continuous.kwargs.policy_kwargs.net_arch=[8]",
+        )
+    )
+    assert explicit.total_timesteps == 1234
+    assert explicit.partner_epsilon == 0.0
+    assert explicit.continuous.kwargs.learning_rate == 0.01
+    assert list(explicit.continuous.kwargs.policy_kwargs.net_arch) == [8]
+    assert explicit.cycle_steps == preset.hybrid["cycle_steps"]  # left null: the preset's
+
+
+def test_preset_none_and_baselines_use_the_default_budget():
+    none = train.apply_preset(compose_train("preset=none"))
+    assert none.total_timesteps == train.DEFAULT_TIMESTEPS
+    assert none.cycle_steps is None and dict(none.continuous.kwargs) == {}
+    baseline = train.apply_preset(compose_train("algo=mpdqn"))
+    assert baseline.total_timesteps == train.DEFAULT_TIMESTEPS
+
+
+def test_the_runner_refuses_bad_presets_with_one_line():
+    with pytest.raises(train.ConfigError, match="preset='best' is unknown"):
+        train.apply_preset(compose_train("preset=best"))
+    with pytest.raises(train.ConfigError, match="No tuned preset"):
+        train.apply_preset(compose_train("env.id=CartPole-v1"))
+
+
+def test_a_wrapper_that_cannot_be_imported_is_a_config_error():
+    cfg = train.apply_preset(compose_train("env.wrapper=nowhere:Nothing"))
+    with pytest.raises(train.ConfigError, match=r"env\.wrapper: Cannot import 'nowhere:Nothing'"):
+        train.make_env_factory(cfg)
+
+
+def test_a_tuned_block_written_by_pamdp_tune_is_a_valid_preset(tmp_path: Path):
+    optuna = pytest.importorskip("optuna")
+    from pamdp.experiments import tune
+
+    study = optuna.create_study(direction="maximize")
+    trial = study.ask()
+    hyper = tune.sample_hyperparams(trial, "dqn-sac")
+    study.tell(trial, 0.5)
+    study.set_user_attr(
+        "settings",
+        {"env_id": "PamdpBandit-v0", "pair": "dqn-sac", "budget": 300, "n_seeds": 1,
+         "metric": "mean_return"},
+    )
+    path = tmp_path / "PamdpBandit-v0.yaml"
+    path.write_text(tune.preset_yaml(study))
+    preset = load_preset("PamdpBandit-v0", "dqn-sac", path=path)
+    assert preset.hybrid == hyper["hybrid"]
+    assert preset.continuous == hyper["continuous"]
+    env = gym.make("PamdpBandit-v0")
+    pamdp.HybridPolicy(env, **preset.policy_kwargs(), seed=0).close()
