@@ -68,6 +68,20 @@ def test_partner_epsilon_floors_the_discrete_partner_with_uniform_choices():
     assert changed == pytest.approx(0.3 * 2 / 3, abs=0.03)
 
 
+def test_a_linear_partner_epsilon_decays_over_the_continuous_agents_share():
+    obs = states(300)
+    agent = pamdp.HybridPolicy(
+        BANDIT, "dqn", "sac", partner_epsilon="lin_1.0", cycle_steps=(20, 40), seed=0
+    )
+    greedy = chosen_ks(agent, obs, 1)  # progress remaining 1: every choice uniform
+    assert np.mean(chosen_ks(agent, obs, 5) != greedy) > 0.3
+    agent.continuous_model._current_progress_remaining = 0.0
+    untouched = np.asarray(agent.discrete_model.predict(obs, deterministic=True)[0])
+    np.testing.assert_array_equal(chosen_ks(agent, obs, 3), np.tile(untouched, (3, 1)))
+    agent.learn(240)  # the schedule follows the continuous agent's progress over learn's budget
+    assert agent.continuous_model._current_progress_remaining == pytest.approx(0.0, abs=0.01)
+
+
 def test_partner_epsilon_is_reproducible_from_the_seed():
     obs = states(100)
     a = chosen_ks(pamdp.HybridPolicy(BANDIT, "dqn", "sac", partner_epsilon=0.5, seed=3), obs)
@@ -85,6 +99,8 @@ def test_partner_epsilon_is_reproducible_from_the_seed():
         ({"partner_epsilon": float("nan")}, "partner_epsilon must be a probability"),
         ({"partner_epsilon": True}, "partner_epsilon must be a probability"),
         ({"partner_epsilon": "0.1"}, "partner_epsilon must be a probability"),
+        ({"partner_epsilon": "lin_2"}, "partner_epsilon must be a probability"),
+        ({"partner_epsilon": "lin_x"}, "partner_epsilon must be a probability"),
     ],
 )
 def test_bad_coordination_options_are_refused(kwargs, message):
@@ -94,12 +110,12 @@ def test_bad_coordination_options_are_refused(kwargs, message):
 
 def test_coordination_options_survive_save_and_load(tmp_path):
     agent = pamdp.HybridPolicy(
-        BANDIT, "dqn", "sac", partner_exploration="both", partner_epsilon=0.2, seed=0
+        BANDIT, "dqn", "sac", partner_exploration="both", partner_epsilon="lin_0.2", seed=0
     )
     agent.save(tmp_path / "agent.zip")
     loaded = pamdp.HybridPolicy.load(tmp_path / "agent.zip", env=BANDIT)
     assert loaded.partner_exploration == "both"
-    assert loaded.partner_epsilon == 0.2
+    assert loaded.partner_epsilon == "lin_0.2"
 
 
 # --- the lock-in --------------------------------------------------------------------------------

@@ -89,7 +89,10 @@ class HybridPolicy(PamdpAgent):
     :param partner_epsilon: probability that the discrete partner picks ``k`` uniformly at
         random while the continuous agent learns, on top of its own exploration: a floor that
         keeps every action's parameters in training when the discrete agent's own exploration
-        has decayed.
+        has decayed. A number, or ``"lin_<p>"`` for a linear decay from ``p`` to 0 over the
+        continuous agent's share of the :meth:`learn` call (rl-zoo3's notation): random
+        choices also enter the continuous agent's bootstrapped values (it learns the value of
+        the exploring pair), so it pays to let them fade.
     :param seed: seed of the agents and the environments; the same seed gives the same run.
     :param device: torch device of both agents.
     :param tensorboard_log: directory for TensorBoard logs, one run per agent, named
@@ -120,7 +123,7 @@ class HybridPolicy(PamdpAgent):
         cycle_steps: int | tuple[int, int] | None = None,
         include_action: bool = True,
         partner_exploration: PartnerExploration = "discrete",
-        partner_epsilon: float = 0.0,
+        partner_epsilon: float | str = 0.0,
         seed: int | None = None,
         device: str = "auto",
         tensorboard_log: str | None = None,
@@ -133,7 +136,8 @@ class HybridPolicy(PamdpAgent):
         }
         self.include_action = include_action
         self.partner_exploration = _check_partner_exploration(partner_exploration)
-        self.partner_epsilon = _check_probability(partner_epsilon, "partner_epsilon")
+        self.partner_epsilon = partner_epsilon
+        self._partner_epsilon = _epsilon_schedule(partner_epsilon)
         self.seed = seed
         self.verbose = verbose
         self.tensorboard_log = tensorboard_log
@@ -166,11 +170,12 @@ class HybridPolicy(PamdpAgent):
         discrete, continuous = self.models["discrete"], self.models["continuous"]
         greedy_discrete = self.partner_exploration == "none"
         greedy_continuous = self.partner_exploration != "both"
-        n_actions, epsilon = self.layout.n_actions, self.partner_epsilon
+        n_actions, schedule = self.layout.n_actions, self._partner_epsilon
         rng = np.random.default_rng(self.seed)
 
         def choose_k(obs: np.ndarray) -> np.ndarray:
             ks = np.asarray(discrete.predict(obs, deterministic=greedy_discrete)[0])
+            epsilon = schedule(continuous._current_progress_remaining)
             if epsilon > 0:
                 ks = ks.reshape(len(obs)).astype(np.int64)
                 random = rng.random(len(ks)) < epsilon
@@ -391,7 +396,8 @@ class HybridPolicy(PamdpAgent):
         self.eval_history = []
         self.include_action = bool(meta["include_action"])
         self.partner_exploration = _check_partner_exploration(meta["partner_exploration"])
-        self.partner_epsilon = _check_probability(meta["partner_epsilon"], "partner_epsilon")
+        self.partner_epsilon = meta["partner_epsilon"]
+        self._partner_epsilon = _epsilon_schedule(self.partner_epsilon)
         self.seed, self.verbose, self.tensorboard_log = seed, verbose, tensorboard_log
         saved = meta["layout"]
         saved_layout = ParameterLayout(
@@ -475,10 +481,25 @@ def _check_partner_exploration(value: Any) -> PartnerExploration:
     return value
 
 
-def _check_probability(value: Any, name: str) -> float:
-    if isinstance(value, bool) or not isinstance(value, int | float) or not 0 <= value <= 1:
-        raise ValueError(f"{name} must be a probability in [0, 1], got {value!r}.")
-    return float(value)
+def _epsilon_schedule(value: Any) -> Callable[[float], float]:
+    """``partner_epsilon`` as a function of the progress remaining (1 at the start, 0 at the
+    end): a constant, or ``"lin_<p>"`` decaying linearly from ``p`` to 0."""
+    start, linear = value, False
+    if isinstance(value, str) and value.startswith("lin_"):
+        linear = True
+        try:
+            start = float(value[4:])
+        except ValueError:
+            start = None
+    if isinstance(start, bool) or not isinstance(start, int | float) or not 0 <= start <= 1:
+        raise ValueError(
+            "partner_epsilon must be a probability in [0, 1] or 'lin_<probability>' (a linear "
+            f"decay to 0), got {value!r}."
+        )
+    start = float(start)
+    if linear:
+        return lambda progress_remaining: start * max(0.0, progress_remaining)
+    return lambda progress_remaining: start
 
 
 def _use_whole_run_progress(model: BaseAlgorithm, total: float) -> None:

@@ -114,7 +114,7 @@ class TrainConfig:
     total_timesteps: int | None = None
     cycle_steps: Any = None
     partner_exploration: str | None = None
-    partner_epsilon: float | None = None
+    partner_epsilon: Any = None
     n_envs: int = MISSING
     eval_freq: int = MISSING
     n_eval_episodes: int = MISSING

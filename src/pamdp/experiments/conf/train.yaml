@@ -39,7 +39,8 @@ cycle_steps: null
 # paper's protocol) or none (both greedy; the pair tends to lock in). null: the preset's.
 partner_exploration: null
 # Probability that the discrete partner picks k uniformly at random while the continuous agent
-# learns (a floor under its own exploration). null: the preset's, else 0.
+# learns (a floor under its own exploration): a number or lin_<p> (a linear decay from p to 0
+# over the run). null: the preset's, else 0.
 partner_epsilon: null
 n_envs: 1
 # Evaluate (deterministic policy, separate environment) every eval_freq PAMDP steps, at the
