@@ -12,13 +12,13 @@ def test_readme_example_runs(tmp_path, monkeypatch):
     blocks = re.findall(r"```python\n(.*?)```", README.read_text(), flags=re.S)
     assert blocks, "the README has no Python example"
     example = blocks[0]
-    assert "total_timesteps=50_000" in example and "n_episodes=100" in example
-    example = example.replace("total_timesteps=50_000", "total_timesteps=300")
+    assert "total_timesteps=60_000" in example and "n_episodes=100" in example
+    example = example.replace("total_timesteps=60_000", "total_timesteps=300")
     example = example.replace("n_episodes=100", "n_episodes=2")
     monkeypatch.chdir(tmp_path)
     namespace: dict = {}
     exec(compile(example, str(README), "exec"), namespace)
     action = namespace["action"]
-    assert namespace["agent"].num_timesteps == 300
-    assert (tmp_path / "platform_dqn_sac.zip").exists()
+    assert namespace["agent"].num_timesteps == 512  # PPO's first turn is one whole 512-step rollout
+    assert (tmp_path / "platform_ppo_sac.zip").exists()
     assert isinstance(action[0], int) and len(action[1]) == 3
