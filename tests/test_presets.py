@@ -179,12 +179,28 @@ def test_a_tuned_block_written_by_pamdp_tune_is_a_valid_preset(tmp_path: Path):
     study.set_user_attr(
         "settings",
         {"env_id": "PamdpBandit-v0", "pair": "dqn-sac", "budget": 300, "n_seeds": 1,
-         "metric": "mean_return"},
+         "metric": "mean_return", "env_wrapper": "gymnasium.wrappers:RecordEpisodeStatistics"},
     )
     path = tmp_path / "PamdpBandit-v0.yaml"
     path.write_text(tune.preset_yaml(study))
     preset = load_preset("PamdpBandit-v0", "dqn-sac", path=path)
     assert preset.hybrid == hyper["hybrid"]
     assert preset.continuous == hyper["continuous"]
-    env = gym.make("PamdpBandit-v0")
-    pamdp.HybridPolicy(env, **preset.policy_kwargs(), seed=0).close()
+    assert preset.env_wrapper == "gymnasium.wrappers:RecordEpisodeStatistics"
+    assert isinstance(preset.make_env(), gym.wrappers.RecordEpisodeStatistics)
+    pamdp.HybridPolicy(preset.env_factory(), **preset.policy_kwargs(), seed=0).close()
+
+
+def test_tune_trains_in_the_wrapped_environment(tmp_path: Path):
+    pytest.importorskip("optuna")
+    from pamdp.experiments import tune
+
+    with pytest.raises(ValueError, match="Cannot import 'nowhere:Nothing'"):
+        tune.tune("PamdpBandit-v0", "ppo-ppo", budget=64, n_trials=1, env_wrapper="nowhere:Nothing")
+    study = tune.tune(
+        "PamdpBandit-v0", "ppo-ppo", budget=64, n_trials=1, eval_freq=64, n_eval_episodes=2,
+        env_wrapper="gymnasium.wrappers:RecordEpisodeStatistics",
+    )
+    wrapper = "gymnasium.wrappers:RecordEpisodeStatistics"
+    assert study.user_attrs["settings"]["env_wrapper"] == wrapper
+    assert f"env_wrapper: {wrapper}" in tune.preset_yaml(study)

@@ -65,6 +65,7 @@ from optuna.trial import BaseTrial, FrozenTrial, TrialState
 import pamdp  # noqa: F401  (registers the benchmark environments)
 from pamdp.algorithms import algorithm_names
 from pamdp.evaluation import Evaluation, atomic_write_text
+from pamdp.presets import env_factory, import_object
 
 #: A search space: ``sampler(trial, prefix) -> constructor kwargs``; every parameter it
 #: suggests is named ``f"{prefix}.{name}"``.
@@ -72,7 +73,9 @@ Sampler = Callable[[BaseTrial, str], dict[str, Any]]
 METRICS = ("auto", "success_rate", "mean_return")
 PRUNERS = ("median", "none")
 #: Study settings that must not change when a study is resumed: they define the objective.
-_STUDY_KEYS = ("env_id", "pair", "budget", "n_seeds", "metric", "eval_freq", "n_eval_episodes")
+_STUDY_KEYS = (
+    "env_id", "env_wrapper", "pair", "budget", "n_seeds", "metric", "eval_freq", "n_eval_episodes"
+)
 _WORKER_ATTR = "pamdp:worker"
 _HEARTBEAT_ATTR = "pamdp:heartbeat"
 _log = logging.getLogger("pamdp.tune")
@@ -315,6 +318,7 @@ class _Settings:
     """Everything a worker process needs (picklable, for ``spawn``)."""
 
     env_id: str
+    env_wrapper: str | None
     pair: str
     budget: int
     n_trials: int
@@ -767,8 +771,9 @@ class _Objective:
 
         s = self.settings
         hyper = copy.deepcopy(hyper)
+        make_env = env_factory(s.env_id, s.env_wrapper)
         policy = HybridPolicy(
-            s.env_id,
+            make_env,
             (self.discrete, hyper["discrete"]),
             (self.continuous, hyper["continuous"]),
             seed=seed,
@@ -790,7 +795,7 @@ class _Objective:
         try:
             policy.learn(
                 s.budget,
-                eval_env=s.env_id,
+                eval_env=make_env,
                 eval_freq=s.eval_freq,
                 n_eval_episodes=s.n_eval_episodes,
                 callback=callback,
@@ -889,10 +894,14 @@ def tune(
     grace_period: int | None = None,
     max_retry: int | None = 2,
     device: str = "auto",
+    env_wrapper: str | None = None,
 ) -> optuna.Study:
     """Tune the hyperparameters of the pair ``pair`` on ``env_id``.
 
     :param env_id: a registered PAMDP id, e.g. ``"Platform-v0"``.
+    :param env_wrapper: ``"module:Class"`` of a wrapper for every environment (e.g. Goal's
+        17 features, ``pamdp.wrappers.goal_features:GoalObservationWrapper``); it is written
+        into the preset.
     :param pair: ``"DISCRETE-CONTINUOUS"`` algorithm names, e.g. ``"ppo-sac"``.
     :param budget: PAMDP training steps per trial and seed.
     :param n_trials: trials of the whole study (a resumed study counts its earlier trials);
@@ -923,6 +932,7 @@ def tune(
     settings = _make_settings(
         env_id,
         pair,
+        env_wrapper=env_wrapper,
         budget=budget,
         n_trials=n_trials,
         n_seeds=n_seeds,
@@ -1010,8 +1020,12 @@ def _make_settings(env_id: str, pair: str, **kw: Any) -> _Settings:
     if isinstance(storage, str) and "://" not in storage:
         storage = str(Path(storage).absolute())  # workers may run elsewhere (cwd)
     metric = _resolve_metric(env_id, kw["metric"])
+    wrapper = kw.get("env_wrapper")
+    if wrapper is not None:
+        import_object(wrapper)  # a clear ValueError now rather than one in every trial
     return _Settings(
         env_id=env_id,
+        env_wrapper=wrapper,
         pair=pair.lower(),
         budget=int(kw["budget"]),
         n_trials=int(kw["n_trials"]),
@@ -1061,6 +1075,8 @@ def preset_yaml(study: optuna.Study, trial: FrozenTrial | None = None) -> str:
     if hyper is None:
         hyper = sample_hyperparams(optuna.trial.FixedTrial(trial.params), settings["pair"])
     entry = {"n_timesteps": settings["budget"], **hyper}
+    if settings.get("env_wrapper"):
+        entry = {"n_timesteps": settings["budget"], "env_wrapper": settings["env_wrapper"], **hyper}
     header = (
         f"# Tuned by `pamdp tune` ({study.study_name}, trial {trial.number}, "
         f"objective={trial.value:.6g}, budget {settings['budget']}, "
@@ -1228,6 +1244,12 @@ def _parser() -> argparse.ArgumentParser:
     add("--env", required=True, help="PAMDP id, e.g. Platform-v0")
     add("--pair", required=True, help="DISCRETE-CONTINUOUS algorithms, e.g. ppo-sac")
     add(
+        "--env-wrapper",
+        default=None,
+        help="module:Class of a wrapper for every environment, e.g. "
+        "pamdp.wrappers.goal_features:GoalObservationWrapper",
+    )
+    add(
         "--budget",
         type=int,
         default=100_000,
@@ -1354,6 +1376,7 @@ def main(argv: Sequence[str] | None = None) -> int:
                         grace_period=args.grace,
                         max_retry=args.max_retry,
                         device=args.device,
+                        env_wrapper=args.env_wrapper,
                     )
             except WorkerError as e:
                 print(f"pamdp tune: error: {e}", file=sys.stderr)

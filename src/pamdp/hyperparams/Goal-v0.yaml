@@ -16,3 +16,7 @@ ppo-sac:
   continuous:
     policy_kwargs:
       net_arch: [64, 64]
+ppo-ppo:
+  n_timesteps: 400000
+  discrete:
+    ent_coef: 0.01
