@@ -120,10 +120,13 @@ def test_coordination_options_survive_save_and_load(tmp_path):
 
 # --- the lock-in --------------------------------------------------------------------------------
 SAFE = 0.4  # passing looks best until the parameters of the aiming actions are learned
-# Always passing gets 3 * 0.4 / 2.25 = 0.53 of the optimum. Measured (8192 steps, seeds 0, 1):
-# the default coordination 0.86 / 0.85 (passing in about 20 % of states), greedy partners
-# 0.66 / 0.64 (passing in about half of them).
+# Always passing gets 3 * 0.4 / 2.25 = 0.53 of the optimum. The lock-in is the earlier default:
+# greedy partners and equal turns. Measured (fraction of the optimum, seeds 0 / 1): greedy and
+# equal turns 0.67 / 0.65; exploring partner and equal turns 0.68 / 0.66; greedy and the
+# default turns 0.80 / 0.84; the default (exploring partner, default turns) 0.86 / 0.85. On this
+# task the larger share of the continuous agent is what breaks the lock-in.
 GOOD = 0.75
+LOCK_IN = {"partner_exploration": "none", "cycle_steps": (1000, 1000)}
 
 
 def train_on_the_safe_bandit(seed: int, **coordination) -> tuple[float, float]:
@@ -153,6 +156,6 @@ def test_greedy_partners_lock_in_where_the_default_coordination_learns(seed):
     fraction, passes = train_on_the_safe_bandit(seed)
     assert fraction >= GOOD, (fraction, passes)
 
-    locked, locked_passes = train_on_the_safe_bandit(seed, partner_exploration="none")
+    locked, locked_passes = train_on_the_safe_bandit(seed, **LOCK_IN)
     assert locked < GOOD, (locked, locked_passes)
     assert locked_passes > passes + 0.1, (locked_passes, passes)
