@@ -14,6 +14,7 @@ MODULES = [
     "pamdp.wrappers.decomposed",
     "pamdp.wrappers.views",
     "pamdp.hybrid",
+    "pamdp.presets",
 ]
 
 

@@ -204,3 +204,15 @@ def test_tune_trains_in_the_wrapped_environment(tmp_path: Path):
     wrapper = "gymnasium.wrappers:RecordEpisodeStatistics"
     assert study.user_attrs["settings"]["env_wrapper"] == wrapper
     assert f"env_wrapper: {wrapper}" in tune.preset_yaml(study)
+
+
+def test_a_preset_may_set_n_envs_and_the_command_line_still_wins(tmp_path, monkeypatch):
+    path = tmp_path / "Platform-v0.yaml"
+    path.write_text("ppo-sac: {n_timesteps: 64, hybrid: {n_envs: 2, cycle_steps: [8, 8]}}\n")
+    monkeypatch.setattr("pamdp.presets.preset_file", lambda env_id: path)
+    resolved = train.apply_preset(compose_train())
+    assert resolved.n_envs == 2 and list(resolved.cycle_steps) == [8, 8]
+    assert train.apply_preset(compose_train("n_envs=1")).n_envs == 1
+    path.write_text("ppo-sac: {hybrid: {seed: 3}}\n")
+    with pytest.raises(train.ConfigError, match="sets hybrid.seed, which pamdp train does not"):
+        train.apply_preset(compose_train())

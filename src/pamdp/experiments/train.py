@@ -115,7 +115,7 @@ class TrainConfig:
     cycle_steps: Any = None
     partner_exploration: str | None = None
     partner_epsilon: Any = None
-    n_envs: int = MISSING
+    n_envs: int | None = None
     eval_freq: int = MISSING
     n_eval_episodes: int = MISSING
     device: str = MISSING
@@ -271,7 +271,7 @@ def get_algorithm(name: str) -> Algorithm:
 #: PAMDP steps of a run when neither ``total_timesteps`` nor the preset gives a budget.
 DEFAULT_TIMESTEPS = 100_000
 #: The :class:`pamdp.HybridPolicy` options a preset may set (each a top-level key here).
-_PRESET_OPTIONS = ("cycle_steps", "partner_exploration", "partner_epsilon")
+_PRESET_OPTIONS = ("cycle_steps", "partner_exploration", "partner_epsilon", "n_envs")
 
 
 def apply_preset(cfg: DictConfig) -> DictConfig:
@@ -279,9 +279,10 @@ def apply_preset(cfg: DictConfig) -> DictConfig:
 
     What the command line or the YAML sets explicitly wins: the preset only fills
     ``discrete.kwargs`` and ``continuous.kwargs`` (merged key by key under the given ones),
-    the coordination keys left ``null`` (``cycle_steps``, ``partner_exploration``,
-    ``partner_epsilon``), ``env.wrapper`` and ``total_timesteps``. Methods other than the
-    hybrid pair have no presets; for them only the budget's default applies.
+    the pairing keys left ``null`` (``cycle_steps``, ``partner_exploration``,
+    ``partner_epsilon``, ``n_envs``), ``env.wrapper`` and ``total_timesteps``. Methods other
+    than the hybrid pair have no presets; for them only the defaults of the budget and
+    ``n_envs`` apply.
 
     :raises ConfigError: for an unknown preset, a missing or malformed preset file, or a preset
         option ``pamdp train`` does not know.
@@ -316,6 +317,8 @@ def apply_preset(cfg: DictConfig) -> DictConfig:
         n_timesteps = preset.n_timesteps
     if resolved.total_timesteps is None:
         resolved.total_timesteps = n_timesteps or DEFAULT_TIMESTEPS
+    if resolved.n_envs is None:
+        resolved.n_envs = 1
     return resolved
 
 
@@ -326,10 +329,10 @@ def check_config(cfg: DictConfig) -> None:
     :raises ConfigError: naming the key and the accepted values.
     """
     _check_keys(cfg)
-    if cfg.total_timesteps is None:
-        raise ConfigError("total_timesteps is not set (apply_preset fills it in).")
     positive = ("total_timesteps", "n_envs", "eval_freq", "n_eval_episodes", "torch_threads")
     for key in positive:
+        if cfg[key] is None:
+            raise ConfigError(f"{key} is not set (apply_preset fills it in from the preset).")
         if cfg[key] < 1:
             raise ConfigError(f"{key} must be a positive integer, got {cfg[key]}.")
     if cfg.seed < 0:

@@ -7,6 +7,8 @@ default:
     partner_exploration: discrete
     partner_epsilon: 0.1
     cycle_steps: [512, 1024]
+# Not solved yet: no pair has scored here (README, Results); these are starting points.
+# ppo-sac: one seed, stopped at 70,000 steps with return -6.35 and P(goal) 0.
 ppo-sac:
   n_timesteps: 150000
   discrete:

@@ -8,6 +8,7 @@ default:
     cycle_steps: [512, 1024]
 # Platform's rewards are small (a whole episode returns at most 1), so SAC's entropy
 # coefficient starts at 0.05 instead of 1.0, which would drown them for thousands of steps.
+# ppo-sac: 5 of 5 seeds end at >= 95 % success (README, Results).
 ppo-sac:
   n_timesteps: 60000
   discrete:
@@ -18,6 +19,7 @@ ppo-sac:
     ent_coef: auto_0.05
     policy_kwargs:
       net_arch: [64, 64]
+# dqn-sac: one seed measured, stopped at 60,000 steps with return 0.912 and 24 % success.
 dqn-sac:
   n_timesteps: 100000
   hybrid:

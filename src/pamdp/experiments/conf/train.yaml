@@ -42,7 +42,9 @@ partner_exploration: null
 # learns (a floor under its own exploration): a number or lin_<p> (a linear decay from p to 0
 # over the run). null: the preset's, else 0.
 partner_epsilon: null
-n_envs: 1
+# Environment copies stepped together (each agent then takes one gradient step or rollout
+# step per n_envs PAMDP steps). null: the preset's, else 1.
+n_envs: null
 # Evaluate (deterministic policy, separate environment) every eval_freq PAMDP steps, at the
 # start and at the end; each evaluation also writes the resumable checkpoint.
 eval_freq: 10000
