@@ -214,5 +214,5 @@ def test_a_preset_may_set_n_envs_and_the_command_line_still_wins(tmp_path, monke
     assert resolved.n_envs == 2 and list(resolved.cycle_steps) == [8, 8]
     assert train.apply_preset(compose_train("n_envs=1")).n_envs == 1
     path.write_text("ppo-sac: {hybrid: {seed: 3}}\n")
-    with pytest.raises(train.ConfigError, match="sets hybrid.seed, which pamdp train does not"):
+    with pytest.raises(train.ConfigError, match=r"sets hybrid\.seed, which pamdp train does not"):
         train.apply_preset(compose_train())

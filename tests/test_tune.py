@@ -11,6 +11,7 @@ import subprocess
 import sys
 import time
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import optuna
@@ -254,25 +255,20 @@ class _PruneAfterFirstReport(optuna.pruners.BasePruner):
         return len(trial.intermediate_values) >= 2
 
 
+def in_memory_settings(**overrides: Any) -> Any:
+    """Settings of a one-trial, in-memory study of PPO-PPO on the bandit."""
+    kwargs = {
+        "n_trials": 1, "n_seeds": 1, "metric": "auto", "storage": None, "study_name": None,
+        "timeout": None, "n_jobs": 1, "sampler_seed": 0, "n_startup_trials": 2,
+        "pruner": "median", "warmup_fraction": 0.25, "heartbeat_interval": 60,
+        "grace_period": None, "max_retry": 2, **FAST,
+    }
+    return T._make_settings(ENV, "ppo-ppo", **{**kwargs, **overrides})
+
+
 def test_pruned_trial_stops_training() -> None:
-    settings = T._make_settings(
-        ENV,
-        "ppo-ppo",
-        n_trials=1,
-        n_seeds=2,
-        metric="auto",
-        storage=None,
-        study_name=None,
-        timeout=None,
-        n_jobs=1,
-        sampler_seed=0,
-        n_startup_trials=0,
-        pruner="median",
-        warmup_fraction=0.0,
-        heartbeat_interval=60,
-        grace_period=None,
-        max_retry=2,
-        **{**FAST, "budget": 600, "eval_freq": 100},
+    settings = in_memory_settings(
+        n_seeds=2, n_startup_trials=0, warmup_fraction=0.0, budget=600, eval_freq=100
     )
     study = optuna.create_study(direction="maximize", pruner=_PruneAfterFirstReport())
     study.optimize(T._Objective(settings, own_heartbeat=False), n_trials=1)
@@ -286,25 +282,7 @@ def test_pruned_trial_stops_training() -> None:
 
 
 def test_median_pruner_prunes_a_poor_trial() -> None:
-    settings = T._make_settings(
-        ENV,
-        "ppo-ppo",
-        n_trials=1,
-        n_seeds=1,
-        metric="auto",
-        storage=None,
-        study_name=None,
-        timeout=None,
-        n_jobs=1,
-        sampler_seed=0,
-        n_startup_trials=2,
-        pruner="median",
-        warmup_fraction=0.25,
-        heartbeat_interval=60,
-        grace_period=None,
-        max_retry=2,
-        **FAST,
-    )
+    settings = in_memory_settings()
     study = optuna.create_study(direction="maximize", pruner=T._make_pruner(settings))
 
     def objective(trial: optuna.Trial) -> float:
