@@ -83,9 +83,11 @@ class HybridPolicy(PamdpAgent):
           judges each ``k`` by the continuous agent's greedy parameters.
         - ``"both"``: both partners explore (the protocol of the paper's reference code, whose
           partners act with SB3's default ``predict(obs)``).
-        - ``"none"``: both partners act greedily. The pair tends to lock itself in: the
-          continuous agent only ever trains on the one action the discrete agent prefers, and
-          the discrete agent judges every other action by parameters nobody trained.
+        - ``"none"``: both partners act greedily. The pair can lock itself in: the continuous
+          agent only trains on the action the discrete agent prefers, and the discrete agent
+          judges every other action by parameters nobody trained. Measured on a safe-action
+          bandit (``tests/test_coordination.py``), greedy partners with equal turns lock in;
+          the default turns, which give the continuous agent the larger share, mostly undo it.
     :param partner_epsilon: probability that the discrete partner picks ``k`` uniformly at
         random while the continuous agent learns, on top of its own exploration: a floor that
         keeps every action's parameters in training when the discrete agent's own exploration
