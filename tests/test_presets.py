@@ -11,9 +11,9 @@ from hydra import compose, initialize_config_dir
 
 import pamdp
 from pamdp.experiments import train
-from pamdp.presets import PRESETS, load_preset, preset_file, read_preset_file
+from pamdp.presets import PRESETS, load_preset, preset_directory, read_preset_file
 
-PACKAGED = sorted(preset_file("x").parent.glob("*.yaml"))
+PACKAGED = sorted(preset_directory().glob("*.yaml"))
 PAIRS = [
     (path.stem, pair)
     for path in PACKAGED

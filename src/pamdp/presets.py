@@ -83,8 +83,8 @@ class Preset:
         discrete, continuous = self.algorithms
         kwargs = {k: _tuples(v) if k == "cycle_steps" else v for k, v in self.hybrid.items()}
         return {
-            "discrete": (discrete, _sb3_arguments(self.discrete)),
-            "continuous": (continuous, _sb3_arguments(self.continuous)),
+            "discrete": (discrete, sb3_arguments(self.discrete)),
+            "continuous": (continuous, sb3_arguments(self.continuous)),
             **kwargs,
         }
 
@@ -95,17 +95,6 @@ class Preset:
     def env_factory(self, **kwargs: Any) -> Callable[[], gym.Env]:
         """A picklable function making :meth:`make_env`'s environment."""
         return env_factory(self.env_id, self.env_wrapper, kwargs)
-
-    def as_dict(self) -> dict[str, Any]:
-        """The block as it would appear in a preset file."""
-        block: dict[str, Any] = {}
-        if self.n_timesteps is not None:
-            block["n_timesteps"] = self.n_timesteps
-        if self.env_wrapper is not None:
-            block["env_wrapper"] = self.env_wrapper
-        for key in ("hybrid", "discrete", "continuous"):
-            block[key] = copy.deepcopy(getattr(self, key))
-        return block
 
 
 @dataclass(frozen=True)
@@ -128,9 +117,14 @@ def env_factory(
     return _EnvFactory(env_id, wrapper, dict(kwargs or {}))
 
 
+def preset_directory() -> Path:
+    """The folder of the packaged tuned-preset files, one ``<env id>.yaml`` per environment."""
+    return Path(str(resources.files("pamdp") / "hyperparams"))
+
+
 def preset_file(env_id: str) -> Path:
     """The tuned-preset file of ``env_id`` (it need not exist)."""
-    return Path(str(resources.files("pamdp") / "hyperparams" / f"{env_id}.yaml"))
+    return preset_directory() / f"{env_id}.yaml"
 
 
 def load_preset(
@@ -170,7 +164,7 @@ def read_preset_file(path: str | Path) -> dict[str, dict[str, Any]]:
 
     path = Path(path)
     if not path.exists():
-        available = sorted(p.stem for p in preset_file("x").parent.glob("*.yaml"))
+        available = sorted(p.stem for p in preset_directory().glob("*.yaml"))
         raise ValueError(
             f"No tuned preset for this environment: {path} does not exist (presets exist for "
             f"{available}). Use preset=paper or preset=none, or write one with `pamdp tune`."
@@ -230,6 +224,7 @@ def _tuples(value: Any) -> Any:
     return tuple(value) if isinstance(value, list) else value
 
 
-def _sb3_arguments(kwargs: Mapping[str, Any]) -> dict[str, Any]:
-    # YAML has no tuples, and SB3 wants some arguments (train_freq) as tuples.
-    return {k: _tuples(v) if k == "train_freq" else copy.deepcopy(v) for k, v in kwargs.items()}
+def sb3_arguments(kwargs: Mapping[str, Any]) -> dict[str, Any]:
+    """Keyword arguments read from YAML, ready for SB3: YAML has no tuples, and SB3 wants some
+    top-level arguments (``train_freq``) as tuples, so top-level lists become tuples."""
+    return {k: _tuples(copy.deepcopy(v)) for k, v in kwargs.items()}

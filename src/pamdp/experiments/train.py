@@ -186,9 +186,9 @@ class Algorithm:
 
 
 def _sb3_kwargs(node: Any) -> dict[str, Any]:
-    kwargs = OmegaConf.to_container(node, resolve=True) if node is not None else {}
-    # YAML has no tuples, and SB3 wants some arguments (train_freq) as tuples.
-    return {k: tuple(v) if isinstance(v, list) else v for k, v in dict(kwargs).items()}
+    from pamdp.presets import sb3_arguments
+
+    return sb3_arguments(OmegaConf.to_container(node, resolve=True) if node is not None else {})
 
 
 def make_hybrid(ctx: AgentContext) -> Agent:
