@@ -39,10 +39,7 @@ def train_one(args: tuple) -> dict:
     from pamdp.presets import load_preset
 
     preset = load_preset(env_id, pair, preset_name)
-    kwargs = preset.policy_kwargs()
-    for role in ("discrete", "continuous"):
-        kwargs[role] = (kwargs[role][0], {**kwargs[role][1], **agent_kwargs[role]})
-    kwargs.update(options)
+    kwargs = {**preset.policy_kwargs(**agent_kwargs), **options}
     make_env = preset.env_factory()
     agent = pamdp.HybridPolicy(make_env, seed=seed, **kwargs)
     agent.learn(steps, eval_env=make_env, eval_freq=eval_freq, n_eval_episodes=n_eval,

@@ -66,9 +66,7 @@ def measure(
     from pamdp.presets import load_preset
 
     settings = load_preset(env_id, pair, preset)
-    kwargs = settings.policy_kwargs()
-    for role, extra in (overrides or {}).items():
-        kwargs[role] = (kwargs[role][0], {**kwargs[role][1], **extra})
+    kwargs = settings.policy_kwargs(**(overrides or {}))
     make_env = settings.env_factory()
     TimedEnv.timer = Timer()
     agent = pamdp.HybridPolicy(

@@ -69,6 +69,10 @@ def test_pair_blocks_merge_over_the_default_block(tmp_path):
     kwargs = preset.policy_kwargs()
     assert kwargs["cycle_steps"] == (4, 4)
     assert kwargs["continuous"] == ("sac", {"gamma": 0.9, "batch_size": 32})
+    replaced = preset.policy_kwargs(continuous={"batch_size": 8, "train_freq": [2, "step"]})
+    assert replaced["continuous"] == ("sac", {"gamma": 0.9, "batch_size": 8,
+                                              "train_freq": (2, "step")})
+    assert replaced["discrete"] == kwargs["discrete"] == ("dqn", {})
 
     other = load_preset("Mine-v0", "ppo-td3", path=path)
     assert not other.tuned_pair and other.hybrid["cycle_steps"] == [8, 16]

@@ -77,16 +77,23 @@ class Preset:
         discrete, _, continuous = self.pair.partition("-")
         return discrete, continuous
 
-    def policy_kwargs(self) -> dict[str, Any]:
+    def policy_kwargs(
+        self,
+        discrete: Mapping[str, Any] | None = None,
+        continuous: Mapping[str, Any] | None = None,
+    ) -> dict[str, Any]:
         """Keyword arguments of :class:`pamdp.HybridPolicy`: ``discrete``, ``continuous`` (as
-        ``(name, kwargs)``) and the coordination options."""
-        discrete, continuous = self.algorithms
+        ``(name, kwargs)``) and the coordination options.
+
+        :param discrete: SB3 keyword arguments that replace the preset's of the same name.
+        :param continuous: likewise for the continuous agent.
+        """
+        names = self.algorithms
         kwargs = {k: _tuples(v) if k == "cycle_steps" else v for k, v in self.hybrid.items()}
-        return {
-            "discrete": (discrete, sb3_arguments(self.discrete)),
-            "continuous": (continuous, sb3_arguments(self.continuous)),
-            **kwargs,
-        }
+        for name, role, extra in zip(names, ("discrete", "continuous"), (discrete, continuous)):
+            merged = {**getattr(self, role), **(extra or {})}
+            kwargs[role] = (name, sb3_arguments(merged))
+        return kwargs
 
     def make_env(self, **kwargs: Any) -> gym.Env:
         """One environment of this preset: ``gym.make(env_id)`` with its ``env_wrapper``."""
