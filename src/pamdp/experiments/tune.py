@@ -1074,9 +1074,10 @@ def preset_yaml(study: optuna.Study, trial: FrozenTrial | None = None) -> str:
     hyper = trial.user_attrs.get("hyperparams")
     if hyper is None:
         hyper = sample_hyperparams(optuna.trial.FixedTrial(trial.params), settings["pair"])
-    entry = {"n_timesteps": settings["budget"], **hyper}
+    entry: dict[str, Any] = {"n_timesteps": settings["budget"]}
     if settings.get("env_wrapper"):
-        entry = {"n_timesteps": settings["budget"], "env_wrapper": settings["env_wrapper"], **hyper}
+        entry["env_wrapper"] = settings["env_wrapper"]
+    entry.update(hyper)
     header = (
         f"# Tuned by `pamdp tune` ({study.study_name}, trial {trial.number}, "
         f"objective={trial.value:.6g}, budget {settings['budget']}, "
