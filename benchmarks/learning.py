@@ -13,6 +13,7 @@ Run: ``python benchmarks/learning.py --env Platform-v0 --pair ppo-sac --seeds 5`
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import multiprocessing
 import sys
@@ -22,7 +23,8 @@ import numpy as np
 
 
 def train_one(args: tuple) -> dict:
-    env_id, pair, seed, steps, eval_freq, n_eval, n_final, preset_name, options, agent_kwargs = args
+    (env_id, pair, seed, steps, eval_freq, n_eval, n_final, preset_name, env_wrapper, options,
+     agent_kwargs) = args
     import torch
 
     torch.set_num_threads(1)
@@ -39,6 +41,8 @@ def train_one(args: tuple) -> dict:
     from pamdp.presets import load_preset
 
     preset = load_preset(env_id, pair, preset_name)
+    if env_wrapper is not None:
+        preset = dataclasses.replace(preset, env_wrapper=env_wrapper or None)
     kwargs = {**preset.policy_kwargs(**agent_kwargs), **options}
     make_env = preset.env_factory()
     agent = pamdp.HybridPolicy(make_env, seed=seed, **kwargs)
@@ -73,6 +77,9 @@ def main() -> None:
     parser.add_argument("--final-episodes", type=int, default=100,
                         help="greedy episodes of the final evaluation after training")
     parser.add_argument("--jobs", type=int, default=2)
+    parser.add_argument("--env-wrapper", default=None,
+                        help="'module:callable' wrapping every environment instead of the "
+                             "preset's env_wrapper ('' for none)")
     parser.add_argument("--options", type=json.loads, default={},
                         help='HybridPolicy keyword arguments as JSON, e.g. \'{"n_envs": 2}\'')
     parser.add_argument("--discrete-kwargs", type=json.loads, default={},
@@ -86,7 +93,7 @@ def main() -> None:
     agent_kwargs = {"discrete": args.discrete_kwargs, "continuous": args.continuous_kwargs}
     jobs = [
         (args.env, args.pair, seed, steps, args.eval_freq, args.eval_episodes,
-         args.final_episodes, args.preset, args.options, agent_kwargs)
+         args.final_episodes, args.preset, args.env_wrapper, args.options, agent_kwargs)
         for seed in range(args.first_seed, args.first_seed + args.seeds)
     ]
     with multiprocessing.get_context("spawn").Pool(args.jobs) as pool:
@@ -98,6 +105,8 @@ def main() -> None:
     final_success = np.array([run["final"][1] for run in runs])
     speed = np.mean([run["steps"] / run["wall"] for run in runs])
     explicit = {k: v for k, v in (("options", args.options), *agent_kwargs.items()) if v}
+    if args.env_wrapper is not None:
+        explicit["env_wrapper"] = args.env_wrapper or None
 
     print(f"\n{args.pair.upper()} on {args.env}, preset={args.preset} {explicit or ''}, "
           f"{steps} PAMDP steps, {args.seeds} seeds; best of the periodic evaluations "

@@ -362,6 +362,17 @@ def test_save_load_round_trip(algo: str, tmp_path: Path) -> None:
         assert loaded.num_timesteps == agent.num_timesteps + 10
 
 
+def test_dotted_names_are_separate_checkpoints(tmp_path: Path) -> None:
+    first, second = small_agent("pdqn"), small_agent("pdqn")
+    second.learn(total_timesteps=20)
+    first.save(tmp_path / "run_lr1e-3.seed0")
+    second.save(tmp_path / "run_lr1e-3.seed1")
+    assert sorted(p.name for p in tmp_path.iterdir()) == [
+        "run_lr1e-3.seed0.zip", "run_lr1e-3.seed1.zip"]
+    assert PDQN.load(tmp_path / "run_lr1e-3.seed0").num_timesteps == 0
+    assert PDQN.load(tmp_path / "run_lr1e-3.seed1.zip").num_timesteps == 20
+
+
 def test_load_rejects_corrupted_and_foreign_files(tmp_path: Path) -> None:
     garbage = tmp_path / "garbage.zip"
     garbage.write_bytes(b"not a zip file at all")

@@ -261,6 +261,22 @@ def test_save_load_round_trip_gives_identical_predictions(tmp_path):
         assert_same_actions(loaded.predict(obs)[0], agent.predict(obs)[0])
 
 
+def test_dotted_names_are_separate_checkpoints(tmp_path):
+    """``save`` appends ``.zip`` rather than replacing a suffix, so versions do not collide."""
+    first = pamdp.HybridPolicy(BANDIT, FAST["ppo"], FAST["td3"], cycle_steps=64, seed=0)
+    second = pamdp.HybridPolicy(BANDIT, FAST["ppo"], FAST["td3"], cycle_steps=64, seed=1)
+    second.learn(128)
+    first.save(tmp_path / "agent.v1")
+    second.save(tmp_path / "agent.v2")
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["agent.v1.zip", "agent.v2.zip"]
+    obs = np.random.default_rng(0).uniform(-1, 1, (16, 3)).astype(np.float32)
+    for name, agent in (("agent.v1", first), ("agent.v2", second)):
+        for path in (tmp_path / name, tmp_path / f"{name}.zip"):
+            assert pamdp.HybridPolicy.load(path).num_timesteps == agent.num_timesteps
+            assert_same_actions(pamdp.HybridPolicy.load(path).predict(obs)[0],
+                                agent.predict(obs)[0])
+
+
 # --- bad input -----------------------------------------------------------------------------------
 def test_a_non_pamdp_environment_is_refused():
     with pytest.raises(TypeError, match="PAMDP action space"):

@@ -34,6 +34,7 @@ from pamdp.evaluation import (
     PeriodicEvaluation,
     make_env,
 )
+from pamdp.save_util import existing_zip_path, zip_path
 from pamdp.spaces import PamdpAction, ParameterLayout, check_pamdp_action_space
 from pamdp.wrappers.views import DiscreteView, ParameterView, make_views, with_action
 
@@ -340,9 +341,7 @@ class HybridPolicy(PamdpAgent):
     # --- persistence ----------------------------------------------------------------------
     def save(self, path: str | Path) -> None:
         """Save both agents and the pairing to one zip file (written atomically)."""
-        path = Path(path)
-        if path.suffix != ".zip":
-            path = path.with_suffix(".zip")
+        path = zip_path(path)
         meta = {
             "format": CHECKPOINT_FORMAT,
             "pamdp_version": _version(),
@@ -609,8 +608,7 @@ def _progress_bar(total: int) -> Any:
 
 # --- checkpoints ----------------------------------------------------------------------------
 def _read_checkpoint(path: Path) -> tuple[dict[str, Any], dict[str, bytes]]:
-    if not path.exists() and path.with_suffix(".zip").exists():
-        path = path.with_suffix(".zip")
+    path = existing_zip_path(path)
     try:
         with zipfile.ZipFile(path) as archive:
             names = set(archive.namelist())

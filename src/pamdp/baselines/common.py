@@ -54,6 +54,7 @@ from pamdp.evaluation import (
     PeriodicEvaluation,
     make_env,
 )
+from pamdp.save_util import existing_zip_path, zip_path
 from pamdp.spaces import PamdpAction, ParameterLayout, check_pamdp_action_space
 
 CHECKPOINT_FORMAT = 1
@@ -693,9 +694,7 @@ class BaselineAgent(PamdpAgent, ABC):
         """Save the agent to one zip file (written atomically): the configuration, the
         spaces, the counters, the random state and the networks/weights with their optimiser
         states. The replay buffer is not saved."""
-        path = Path(path)
-        if path.suffix != ".zip":
-            path = path.with_suffix(".zip")
+        path = zip_path(path)
         obs_space = self.observation_space
         meta = {
             "format": CHECKPOINT_FORMAT,
@@ -745,9 +744,7 @@ class BaselineAgent(PamdpAgent, ABC):
         :raises ValueError: if the file is missing, corrupted, not a baseline checkpoint, of
             another algorithm, or for an environment whose spaces differ from ``env``'s.
         """
-        path = Path(path)
-        if not path.exists() and path.with_suffix(".zip").exists():
-            path = path.with_suffix(".zip")
+        path = existing_zip_path(path)
         meta, blob = _read_checkpoint(path)
         target = cls
         recorded = _import_class(meta.get("class", ""), path)
