@@ -362,3 +362,19 @@ def test_hundreds_of_turns_do_not_pile_up_callbacks():
     agent.learn(1_200, eval_env=BANDIT, eval_freq=600, n_eval_episodes=1)  # 600 cycles
     assert agent.num_timesteps == 1_200
     assert [t for t, _ in agent.eval_history] == [0, 600, 1_200]
+
+
+@pytest.mark.parametrize("bad", [0, -1.0, float("nan"), float("inf"), True, "0.1"])
+def test_reward_scale_must_be_a_positive_number(bad):
+    with pytest.raises(ValueError, match="reward_scale must be a positive finite number"):
+        pamdp.HybridPolicy(BANDIT, FAST["ppo"], FAST["td3"], reward_scale=bad)
+
+
+def test_reward_scale_is_saved_and_reaches_the_views(tmp_path):
+    agent = pamdp.HybridPolicy(BANDIT, FAST["ppo"], FAST["td3"], reward_scale=0.5, seed=0)
+    assert agent.live.reward_scale == 0.5
+    agent.save(tmp_path / "agent")
+    for env in (BANDIT, None):
+        loaded = pamdp.HybridPolicy.load(tmp_path / "agent.zip", env=env)
+        assert loaded.reward_scale == 0.5
+    assert pamdp.HybridPolicy.load(tmp_path / "agent.zip", env=BANDIT).live.reward_scale == 0.5

@@ -5,6 +5,7 @@ from __future__ import annotations
 from pathlib import Path
 
 import gymnasium as gym
+import numpy as np
 import pytest
 import yaml
 from hydra import compose, initialize_config_dir
@@ -86,11 +87,18 @@ def test_paper_and_none_presets():
     assert none.policy_kwargs() == {"discrete": ("dqn", {}), "continuous": ("sac", {})}
 
 
-def test_the_goal_preset_observes_the_published_features():
-    preset = load_preset("Goal-v0", "ppo-sac")
+@pytest.mark.parametrize("pair", ["dqn-sac", "ppo-sac", "ppo-ppo"])
+def test_the_goal_presets_learn_as_the_published_agents(pair):
+    """The 17 published features, scaled from their bounds to [-1, 1], and reward / 50."""
+    preset = load_preset("Goal-v0", pair)
     env = preset.make_env()
-    assert isinstance(env, pamdp.GoalObservationWrapper)
-    assert env.observation_space.shape == (17,)
+    features = pamdp.GoalObservationWrapper(gym.make("Goal-v0"))
+    low, high = features.observation_space.low, features.observation_space.high
+    obs, _ = env.reset(seed=0)
+    raw, _ = features.reset(seed=0)
+    np.testing.assert_allclose(obs, 2 * (raw - low) / (high - low) - 1, atol=1e-6)
+    assert env.observation_space == gym.spaces.Box(-1, 1, (17,), np.float32)
+    assert preset.policy_kwargs()["reward_scale"] == 0.02
 
 
 @pytest.mark.parametrize(
@@ -131,6 +139,7 @@ def test_the_runner_fills_in_the_preset_and_explicit_settings_win():
     assert resolved.env.wrapper == preset.env_wrapper
     assert resolved.total_timesteps == preset.n_timesteps
     assert resolved.cycle_steps == preset.hybrid["cycle_steps"]
+    assert resolved.reward_scale == preset.hybrid["reward_scale"] == 0.02
     assert dict(resolved.continuous.kwargs) == {
         k: v for k, v in preset.continuous.items() if k != "policy_kwargs"
     } | {"policy_kwargs": preset.continuous["policy_kwargs"]}
@@ -140,12 +149,14 @@ def test_the_runner_fills_in_the_preset_and_explicit_settings_win():
             "env=goal",
             "total_timesteps=1234",
             "partner_epsilon=0.0",
+            "reward_scale=1.0",
             "+continuous.kwargs.learning_rate=0.01",
             "+continuous.kwargs.policy_kwargs.net_arch=[8]",
         )
     )
     assert explicit.total_timesteps == 1234
     assert explicit.partner_epsilon == 0.0
+    assert explicit.reward_scale == 1.0
     assert explicit.continuous.kwargs.learning_rate == 0.01
     assert list(explicit.continuous.kwargs.policy_kwargs.net_arch) == [8]
     assert explicit.cycle_steps == preset.hybrid["cycle_steps"]  # left null: the preset's

@@ -174,3 +174,31 @@ def test_views_over_subprocess_environments():
         assert discrete_view.get_attr("spec")[0].id == "Platform-v0"
     finally:
         discrete_view.close()
+
+
+def test_reward_scale_scales_what_the_learners_see_and_not_the_episode_logs():
+    """Both views pass on ``reward · reward_scale``; the Monitor under them records the
+    environment's own returns."""
+    layout = check_pamdp_action_space(gym.make("Goal-v0").action_space)
+    fixed = np.random.default_rng(0).uniform(-1, 1, layout.dim)
+    rewards, episodes = {}, {}
+    for scale in (1.0, 0.02):
+        discrete_view, parameter_view = pamdp.make_views(
+            make_vec_env("Goal-v0", 2, seed=SEED), reward_scale=scale
+        )
+        discrete_view.partner = lambda obs: np.tile(fixed, (len(obs), 1))
+        parameter_view.partner = lambda obs: np.ones(len(obs), np.int64)
+        discrete_view.reset()
+        seen, logged = [], []
+        for t in range(30):
+            if t % 2:
+                view, action = discrete_view, np.array([t % 3, 0])
+            else:
+                view, action = parameter_view, np.tile(fixed, (2, 1))
+            _, r, _, infos = view.step(action)
+            seen.append(r)
+            logged += [info["episode"]["r"] for info in infos if "episode" in info]
+        rewards[scale], episodes[scale] = np.array(seen), logged
+    assert np.any(rewards[1.0] != 0)
+    np.testing.assert_allclose(rewards[0.02], 0.02 * rewards[1.0], rtol=1e-6)
+    assert episodes[0.02] == episodes[1.0] and len(episodes[1.0]) > 0

@@ -96,6 +96,10 @@ class HybridPolicy(PamdpAgent):
         continuous agent's share of the :meth:`learn` call (rl-zoo3's notation): random
         choices also enter the continuous agent's bootstrapped values (it learns the value of
         the exploring pair), so it pays to let them fade.
+    :param reward_scale: factor on the rewards both agents learn from. Evaluations, the
+        ``Monitor`` logs and SB3's ``ep_rew_mean`` stay in the environment's units. The
+        published Goal agents learn from ``reward / 50`` (a goal pays 50), which keeps the
+        values of order 1 that SB3's default learning rates and entropy settings assume.
     :param seed: seed of the agents and the environments; the same seed gives the same run.
     :param device: torch device of both agents.
     :param tensorboard_log: directory for TensorBoard logs, one run per agent, named
@@ -127,6 +131,7 @@ class HybridPolicy(PamdpAgent):
         include_action: bool = True,
         partner_exploration: PartnerExploration = "discrete",
         partner_epsilon: float | str = 0.0,
+        reward_scale: float = 1.0,
         seed: int | None = None,
         device: str = "auto",
         tensorboard_log: str | None = None,
@@ -141,6 +146,7 @@ class HybridPolicy(PamdpAgent):
         self.partner_exploration = _check_partner_exploration(partner_exploration)
         self.partner_epsilon = partner_epsilon
         self._partner_epsilon = _epsilon_schedule(partner_epsilon)
+        self.reward_scale = _check_reward_scale(reward_scale)
         self.seed = seed
         self.verbose = verbose
         self.tensorboard_log = tensorboard_log
@@ -161,7 +167,9 @@ class HybridPolicy(PamdpAgent):
         self.layout: ParameterLayout = check_pamdp_action_space(venv.action_space)
         self.observation_space = venv.observation_space
         self.action_space = venv.action_space
-        discrete_view, parameter_view = make_views(venv, include_action=self.include_action)
+        discrete_view, parameter_view = make_views(
+            venv, include_action=self.include_action, reward_scale=self.reward_scale
+        )
         self.views: dict[Role, DiscreteView | ParameterView] = {
             "discrete": discrete_view,
             "continuous": parameter_view,
@@ -349,6 +357,7 @@ class HybridPolicy(PamdpAgent):
             "include_action": self.include_action,
             "partner_exploration": self.partner_exploration,
             "partner_epsilon": self.partner_epsilon,
+            "reward_scale": self.reward_scale,
             "cycle_steps": [self.cycle_steps[r] for r in _ROLES],
             "layout": {
                 "shapes": [list(s) for s in self.layout.shapes],
@@ -399,6 +408,7 @@ class HybridPolicy(PamdpAgent):
         self.partner_exploration = _check_partner_exploration(meta["partner_exploration"])
         self.partner_epsilon = meta["partner_epsilon"]
         self._partner_epsilon = _epsilon_schedule(self.partner_epsilon)
+        self.reward_scale = _check_reward_scale(meta.get("reward_scale", 1.0))
         self.seed, self.verbose, self.tensorboard_log = seed, verbose, tensorboard_log
         saved = meta["layout"]
         saved_layout = ParameterLayout(
@@ -480,6 +490,14 @@ def _check_partner_exploration(value: Any) -> PartnerExploration:
             f"partner_exploration must be one of {list(_PARTNER_EXPLORATION)}, got {value!r}."
         )
     return value
+
+
+def _check_reward_scale(value: Any) -> float:
+    if isinstance(value, bool) or not isinstance(value, int | float) or not (
+        math.isfinite(value) and value > 0
+    ):
+        raise ValueError(f"reward_scale must be a positive finite number, got {value!r}.")
+    return float(value)
 
 
 def _epsilon_schedule(value: Any) -> Callable[[float], float]:

@@ -115,6 +115,7 @@ class TrainConfig:
     cycle_steps: Any = None
     partner_exploration: str | None = None
     partner_epsilon: Any = None
+    reward_scale: float | None = None
     n_envs: int | None = None
     eval_freq: int = MISSING
     n_eval_episodes: int = MISSING
@@ -209,7 +210,9 @@ def make_hybrid(ctx: AgentContext) -> Agent:
     if cycle_steps is not None and not isinstance(cycle_steps, int):
         cycle_steps = tuple(cycle_steps)
     coordination = {
-        key: cfg[key] for key in ("partner_exploration", "partner_epsilon") if cfg[key] is not None
+        key: cfg[key]
+        for key in ("partner_exploration", "partner_epsilon", "reward_scale")
+        if cfg[key] is not None
     }
     return HybridPolicy(
         ctx.env,
@@ -271,7 +274,9 @@ def get_algorithm(name: str) -> Algorithm:
 #: PAMDP steps of a run when neither ``total_timesteps`` nor the preset gives a budget.
 DEFAULT_TIMESTEPS = 100_000
 #: The :class:`pamdp.HybridPolicy` options a preset may set (each a top-level key here).
-_PRESET_OPTIONS = ("cycle_steps", "partner_exploration", "partner_epsilon", "n_envs")
+_PRESET_OPTIONS = (
+    "cycle_steps", "partner_exploration", "partner_epsilon", "reward_scale", "n_envs"
+)
 
 
 def apply_preset(cfg: DictConfig) -> DictConfig:
@@ -280,9 +285,9 @@ def apply_preset(cfg: DictConfig) -> DictConfig:
     What the command line or the YAML sets explicitly wins: the preset only fills
     ``discrete.kwargs`` and ``continuous.kwargs`` (merged key by key under the given ones),
     the pairing keys left ``null`` (``cycle_steps``, ``partner_exploration``,
-    ``partner_epsilon``, ``n_envs``), ``env.wrapper`` and ``total_timesteps``. Methods other
-    than the hybrid pair have no presets; for them only the defaults of the budget and
-    ``n_envs`` apply.
+    ``partner_epsilon``, ``reward_scale``, ``n_envs``), ``env.wrapper`` and
+    ``total_timesteps``. Methods other than the hybrid pair have no presets; for them only the
+    defaults of the budget and ``n_envs`` apply.
 
     :raises ConfigError: for an unknown preset, a missing or malformed preset file, or a preset
         option ``pamdp train`` does not know.

@@ -8,6 +8,7 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
+from gymnasium.wrappers import RescaleObservation
 
 from pamdp.envs.goal import GOAL_WIDTH, HALF_GOAL_WIDTH, HIGH, LOW, PITCH_LENGTH
 
@@ -90,3 +91,21 @@ class GoalObservationWrapper(gym.ObservationWrapper):
         features[:14] = state
         features[14:] = (direction_x, direction_y, projection)
         return features
+
+
+def scaled_goal_features(env: gym.Env) -> gym.Env:
+    """The observation the published Goal agents learn from: the 17 features of
+    :class:`GoalObservationWrapper`, mapped from their declared bounds to ``[-1, 1]`` (as
+    MP-DQN's and Hybrid-SAC's ``ScaledStateWrapper`` do; values outside the bounds stay
+    outside). Use it as a preset's ``env_wrapper``.
+
+    Example::
+
+        >>> import gymnasium as gym
+        >>> import pamdp
+        >>> from pamdp.wrappers.goal_features import scaled_goal_features
+        >>> env = scaled_goal_features(gym.make("Goal-v0"))
+        >>> env.observation_space
+        Box(-1.0, 1.0, (17,), float32)
+    """
+    return RescaleObservation(GoalObservationWrapper(env), np.float32(-1), np.float32(1))

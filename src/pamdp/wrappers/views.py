@@ -36,10 +36,13 @@ class LivePamdp:
 
     :param venv: a ``VecEnv`` of PAMDP environments (each usually wrapped in SB3's ``Monitor``,
         so that PAMDP episode statistics are recorded once, at this level).
+    :param reward_scale: factor applied to the rewards the views pass on (the learners'
+        rewards); what ``venv``'s own wrappers record is unscaled.
     """
 
-    def __init__(self, venv: VecEnv) -> None:
+    def __init__(self, venv: VecEnv, reward_scale: float = 1.0) -> None:
         self.venv = venv
+        self.reward_scale = reward_scale
         self.layout: ParameterLayout = check_pamdp_action_space(venv.action_space)
         self.state_space = check_box_observation_space(venv.observation_space, "PamdpToMdpView")
         self.num_envs = venv.num_envs
@@ -70,6 +73,8 @@ class LivePamdp:
             layout.action(int(k), theta) for k, theta in zip(ks, layout.to_env(normalized_params))
         ]
         obs, rewards, dones, infos = self.venv.step(actions)
+        if self.reward_scale != 1.0:
+            rewards = rewards * self.reward_scale
         self.state = np.asarray(obs)
         self.episode_starts = np.asarray(dones, dtype=bool)
         self.version += 1
@@ -234,13 +239,14 @@ class ParameterView(PamdpToMdpView):
 
 
 def make_views(
-    venv: VecEnv, include_action: bool = True
+    venv: VecEnv, include_action: bool = True, reward_scale: float = 1.0
 ) -> tuple[DiscreteView, ParameterView]:
     """Build the discrete and the parameter view over the same live PAMDP environments.
 
     :param venv: a ``VecEnv`` of PAMDP environments.
     :param include_action: whether the parameter view's observation carries the one-hot of the
         chosen discrete action (see :class:`ParameterView`).
+    :param reward_scale: factor on the rewards both views return (see :class:`LivePamdp`).
     :return: ``(discrete_view, parameter_view)``; set each one's ``partner`` before stepping.
 
     Example::
@@ -252,6 +258,6 @@ def make_views(
         >>> obs = discrete_view.reset()
         >>> obs, rewards, dones, infos = discrete_view.step(np.array([0, 1]))
     """
-    live = LivePamdp(venv)
+    live = LivePamdp(venv, reward_scale)
     parameter_view = ParameterView(live, include_action=include_action)
     return DiscreteView(live, parameter_view), parameter_view

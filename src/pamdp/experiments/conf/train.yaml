@@ -42,6 +42,9 @@ partner_exploration: null
 # learns (a floor under its own exploration): a number or lin_<p> (a linear decay from p to 0
 # over the run). null: the preset's, else 0.
 partner_epsilon: null
+# Factor on the rewards both agents learn from (evaluations and logs stay unscaled); null: the
+# preset's, else 1.
+reward_scale: null
 # Environment copies stepped together (each agent then takes one gradient step or rollout
 # step per n_envs PAMDP steps). null: the preset's, else 1.
 n_envs: null
