@@ -119,3 +119,19 @@ def test_ray_launcher_on_a_local_ray_instance(tmp_path: Path) -> None:
     assert sorted(runs) == [f"PamdpBandit-v0/hybrid-dqn-sac/seed{s}" for s in (0, 1)]
     assert {r["status"] for r in runs.values()} == {"finished"}
     assert "2 runs, 2 trained, 0 skipped (finished before), 0 failed." in result.stdout
+
+
+def test_a_job_refused_by_its_run_directory_leaves_it_alone_and_is_counted(
+    tmp_path: Path,
+) -> None:
+    """Two jobs forced into one directory: the second is refused, the first stays intact."""
+    sweep_dir = tmp_path / "sweep"
+    shared = ["continuous=sac", "seed=0,1", "hydra.sweep.subdir=shared", "hydra.launcher.n_jobs=1"]
+    result = pamdp_multirun(*shared, sweep_dir=sweep_dir)
+    assert result.returncode == 1
+    assert "2 runs, 1 trained, 0 skipped (finished before), 1 failed." in result.stdout
+    assert "seed: 0 there, 1 here" in result.stderr
+    run_dir = sweep_dir / "shared"
+    assert json.loads((run_dir / "summary.json").read_text())["status"] == "finished"
+    assert "seed: 0" in (run_dir / ".hydra" / "config.yaml").read_text()
+    assert not (run_dir / "error.txt").exists()

@@ -7,11 +7,13 @@ import csv
 import dataclasses
 import json
 import os
+import shutil
 import signal
 import subprocess
 import sys
 import time
 from pathlib import Path
+from typing import Any
 
 import pytest
 from omegaconf import OmegaConf
@@ -65,6 +67,14 @@ def pamdp_train(*args: str, cwd: Path, timeout: float = 180) -> subprocess.Compl
 def eval_rows(run_dir: Path) -> list[dict[str, str]]:
     with open(run_dir / "eval.csv", newline="") as f:
         return list(csv.DictReader(f))
+
+
+def snapshot(directory: Path) -> dict[str, bytes | None]:
+    """Every file (its bytes) and directory (``None``) under ``directory``."""
+    return {
+        str(p.relative_to(directory)): p.read_bytes() if p.is_file() else None
+        for p in sorted(directory.rglob("*"))
+    }
 
 
 def numbers(rows: list[dict[str, str]]) -> list[list[str]]:
@@ -170,16 +180,59 @@ def test_a_finished_run_is_skipped(tiny_run: tuple[Path, subprocess.CompletedPro
     assert {p: p.stat().st_mtime_ns for p in before} == before
 
 
-def test_another_config_in_a_used_run_dir_is_refused(
-    tiny_run: tuple[Path, subprocess.CompletedProcess],
+@pytest.mark.parametrize(
+    ("override", "expected"),
+    [
+        ("total_timesteps=600", "another configuration (total_timesteps: 300 there, 600 here)"),
+        ("env=goal", "env.id: 'PamdpBandit-v0' there, 'Goal-v0' here"),
+        ("total_timesteps=-5", "total_timesteps must be a positive integer"),
+    ],
+)
+def test_a_refused_run_leaves_the_directory_byte_for_byte(
+    tiny_run: tuple[Path, subprocess.CompletedProcess], override: str, expected: str
 ) -> None:
     run_dir, _ = tiny_run
-    result = pamdp_train(
-        *TINY, "total_timesteps=600", f"hydra.run.dir={run_dir}", cwd=run_dir.parent
-    )
+    before = snapshot(run_dir)
+    result = pamdp_train(*TINY, override, f"hydra.run.dir={run_dir}", cwd=run_dir.parent)
     assert result.returncode == 1
-    assert "another configuration (total_timesteps: 300 there, 600 here)" in result.stderr
-    assert json.loads((run_dir / "summary.json").read_text())["status"] == "finished"
+    lines = [line for line in result.stderr.splitlines() if line.strip()]
+    assert len(lines) == 1 and expected in lines[0], result.stderr
+    assert snapshot(run_dir) == before, "the refused run changed the directory"
+
+
+@pytest.mark.parametrize(
+    ("damage", "expected"),
+    [
+        (lambda d: (d / "checkpoint.json").write_text('{"format": 1, "num_ti'),
+         "checkpoint.json is unreadable"),
+        (lambda d: (d / "checkpoint.json").write_text("[1, 2]"), "holds a JSON list"),
+        (lambda d: (d / "checkpoint.json").write_text('{"format": 1}'),
+         "has no valid 'num_timesteps'"),
+        (lambda d: (d / "checkpoint.zip").unlink(), "checkpoint.zip, which is missing"),
+        (lambda d: [(d / n).unlink() for n in ("checkpoint.json", "summary.json")],
+         "no readable summary.json or checkpoint.json"),
+    ],
+    ids=["truncated", "list", "incomplete", "no-zip", "no-meta-no-summary"],
+)
+def test_a_damaged_run_is_refused_not_restarted(
+    tiny_run: tuple[Path, subprocess.CompletedProcess],
+    tmp_path: Path,
+    damage: Any,
+    expected: str,
+) -> None:
+    """An interrupted run whose checkpoint cannot be resumed from keeps its results."""
+    run_dir = tmp_path / "run"
+    shutil.copytree(tiny_run[0], run_dir)
+    summary = json.loads((run_dir / "summary.json").read_text())
+    (run_dir / "summary.json").write_text(json.dumps({**summary, "status": "running"}))
+    damage(run_dir)
+    before = snapshot(run_dir)
+    result = pamdp_train(*TINY, f"hydra.run.dir={run_dir}", cwd=tmp_path)
+    assert result.returncode == 1
+    lines = [line for line in result.stderr.splitlines() if line.strip()]
+    assert len(lines) == 1, result.stderr
+    assert expected in lines[0] and f"delete {run_dir}" in lines[0]
+    assert snapshot(run_dir) == before
 
 
 def test_a_killed_run_resumes_from_its_checkpoint(tmp_path: Path) -> None:

@@ -2,10 +2,12 @@
 
 Jobs of a sweep may run in other processes or on other machines (joblib, Slurm, Ray), so
 they report through files: :class:`SweepSummary` writes a fresh token into the sweep directory
-when the multirun starts, every job writes a marker ``.pamdp_job.json`` with that token and its
-outcome into its run directory, and at the end the callback collects the markers carrying the
+when the multirun starts, every job writes a marker ``.pamdp_jobs/<token>/<job number>.json``
+with its run directory and outcome, and at the end the callback collects the markers of the
 token. Runs of earlier sweeps in the same directory are thereby told apart without relying on
-clocks. Only one sweep should run in a sweep directory at a time.
+clocks, two jobs that share a run directory are both counted, and a job refused by its run
+directory leaves that directory as it was. Only one sweep should run in a sweep directory at a
+time.
 """
 
 from __future__ import annotations
@@ -22,7 +24,7 @@ from omegaconf import DictConfig
 from pamdp.evaluation import atomic_write_text
 
 TOKEN_FILE = ".pamdp_sweep"
-MARKER_FILE = ".pamdp_job.json"
+MARKER_DIR = ".pamdp_jobs"
 #: Above this many runs the end-of-sweep table is left to ``pamdp report``.
 MAX_TABLE_ROWS = 50
 
@@ -35,23 +37,28 @@ def read_sweep_token(sweep_dir: Path) -> str | None:
         return None
 
 
-def write_job_marker(run_dir: Path, token: str | None, status: str, error: str | None) -> None:
-    """Record how a job ended (``finished``, ``skipped`` or ``failed``) for its sweep."""
-    marker = {"sweep": token, "status": status, "error": error}
-    atomic_write_text(run_dir / MARKER_FILE, json.dumps(marker) + "\n")
+def write_job_marker(
+    sweep_dir: Path, token: str | None, job: int, run_dir: Path, status: str, error: str | None
+) -> None:
+    """Record how job number ``job`` of the sweep ``token`` ended (``finished``, ``skipped`` or
+    ``failed``) and where it ran."""
+    folder = sweep_dir / MARKER_DIR / str(token)
+    folder.mkdir(parents=True, exist_ok=True)
+    marker = {"sweep": token, "run_dir": str(run_dir), "status": status, "error": error}
+    atomic_write_text(folder / f"{job}.json", json.dumps(marker) + "\n")
 
 
 def sweep_jobs(sweep_dir: Path, token: str) -> list[tuple[Path, dict[str, Any]]]:
     """``(run directory, marker)`` of every job of the sweep with ``token``, sorted by path."""
     jobs = []
-    for path in sorted(sweep_dir.rglob(MARKER_FILE)):
+    for path in (sweep_dir / MARKER_DIR / token).glob("*.json"):
         try:
             marker = json.loads(path.read_text(encoding="utf-8"))
         except (OSError, ValueError):
             continue
         if isinstance(marker, dict) and marker.get("sweep") == token:
-            jobs.append((path.parent, marker))
-    return jobs
+            jobs.append((Path(marker["run_dir"]), marker))
+    return sorted(jobs, key=lambda job: str(job[0]))
 
 
 class SweepSummary(Callback):
@@ -74,14 +81,20 @@ class SweepSummary(Callback):
             return
         sweep_dir = Path(config.hydra.sweep.dir)
         jobs = sweep_jobs(sweep_dir, self.token)
-        summaries = [read_json(run_dir / "summary.json") or {} for run_dir, _ in jobs]
+        statuses = [m.get("status") for _, m in jobs]
         failed = [(run_dir, m) for run_dir, m in jobs if m.get("status") == "failed"]
-        skipped = sum(m.get("status") == "skipped" for _, m in jobs)
-        if 0 < len(jobs) <= MAX_TABLE_ROWS:
+        # A job refused by its run directory left it alone: that summary is another run's.
+        summaries = [
+            summary
+            for (run_dir, m) in jobs
+            if (summary := read_json(run_dir / "summary.json")) is not None
+            and (m.get("status") != "failed" or summary.get("status") == "failed")
+        ]
+        if summaries and len(jobs) <= MAX_TABLE_ROWS:
             print(results_table(summaries))
         print(
-            f"Sweep {sweep_dir}: {len(jobs)} runs, {len(jobs) - len(failed) - skipped} trained, "
-            f"{skipped} skipped (finished before), {len(failed)} failed."
+            f"Sweep {sweep_dir}: {len(jobs)} runs, {statuses.count('finished')} trained, "
+            f"{statuses.count('skipped')} skipped (finished before), {len(failed)} failed."
         )
         if len(jobs) > MAX_TABLE_ROWS:
             print(f"Tables: pamdp report {sweep_dir}")

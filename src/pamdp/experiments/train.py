@@ -133,7 +133,8 @@ class ConfigError(ValueError):
 
 
 class RunDirConflict(ValueError):
-    """The run directory holds a run of a different configuration."""
+    """The run directory holds what this run cannot continue from: a run of another
+    configuration, or a damaged checkpoint. The directory is left as it was."""
 
 
 # --- algorithms -----------------------------------------------------------------------------
@@ -441,8 +442,22 @@ class RunFiles:
     def error(self) -> Path:
         return self.root / "error.txt"
 
+    @property
+    def hydra(self) -> Path:
+        """Hydra's files: the configuration as given, Hydra's own and the overrides."""
+        return self.root / ".hydra"
+
     def replay_buffer(self, role: str) -> Path:
         return self.root / f"replay_{role}.pkl"
+
+    def results(self) -> list[Path]:
+        """The files of an earlier attempt that hold results."""
+        names = (self.eval_csv, self.checkpoint, self.best_model, self.final_model)
+        return [path for path in names if path.exists()]
+
+    def holds_run(self) -> bool:
+        """Whether an earlier attempt left a run here (not only Hydra's files)."""
+        return bool(self.results()) or self.summary.exists() or self.checkpoint_meta.exists()
 
     def clear(self) -> None:
         """Remove what an earlier, unresumable attempt left (never Hydra's files)."""
@@ -467,6 +482,48 @@ def read_json(path: Path) -> dict[str, Any] | None:
     except (OSError, ValueError):
         return None
     return value if isinstance(value, dict) else None
+
+
+#: What ``checkpoint.json`` holds besides ``format``.
+_CHECKPOINT_KEYS = {"num_timesteps": int, "wall_time_s": float, "rng": dict, "config": dict}
+
+
+def read_checkpoint_meta(files: RunFiles) -> dict[str, Any] | None:
+    """The run's ``checkpoint.json``, or ``None`` if there is none.
+
+    :raises RunDirConflict: if it is unreadable or incomplete, or ``checkpoint.zip`` is
+        missing: resuming is impossible, and starting over would discard the run's results.
+    """
+    path = files.checkpoint_meta
+    if not path.exists():
+        return None
+    try:
+        meta = json.loads(path.read_text(encoding="utf-8"))
+    except (OSError, ValueError) as e:
+        problem = f"is unreadable ({' '.join(str(e).split())})"
+    else:
+        problem = _checkpoint_meta_problem(meta)
+    if problem is None and not files.checkpoint.exists():
+        problem = f"vouches for {files.checkpoint.name}, which is missing"
+    if problem is not None:
+        raise RunDirConflict(
+            f"{path} {problem}, so the run in {files.root} cannot resume; delete {files.root} "
+            "to start it over (its results are lost), or choose another output directory."
+        )
+    return meta
+
+
+def _checkpoint_meta_problem(meta: Any) -> str | None:
+    if not isinstance(meta, dict):
+        return f"holds a JSON {type(meta).__name__}, not an object"
+    if meta.get("format") != CHECKPOINT_FORMAT:
+        return f"has format {meta.get('format')!r}, not {CHECKPOINT_FORMAT}"
+    for key, kind in _CHECKPOINT_KEYS.items():
+        value = meta.get(key)
+        valid = isinstance(value, int | float) if kind is float else isinstance(value, kind)
+        if key not in meta or isinstance(value, bool) or not valid:
+            return f"has no valid {key!r} (a {kind.__name__})"
+    return None
 
 
 def write_json(path: Path, value: Mapping[str, Any]) -> None:
@@ -669,11 +726,20 @@ class _Session:
         self.write_summary("running")
 
 
-def train_run(cfg: DictConfig, run_dir: str | Path) -> RunOutcome:
+def train_run(
+    cfg: DictConfig, run_dir: str | Path, on_accept: Callable[[], None] | None = None
+) -> RunOutcome:
     """Train the run described by ``cfg`` in ``run_dir``, resuming or skipping as needed.
 
+    Nothing is written to ``run_dir`` before the run is *accepted*: its configuration is
+    valid, the directory is new, holds a finished run (skipped) or one of this configuration
+    to resume, and the agent is built. A refused run leaves the directory as it was.
+
+    :param on_accept: called once the run is accepted, before anything is written (``pamdp
+        train`` writes Hydra's files then).
     :raises ConfigError: for an invalid value.
-    :raises RunDirConflict: if ``run_dir`` holds a run of another configuration.
+    :raises RunDirConflict: if ``run_dir`` holds a run of another configuration, or a run
+        that cannot resume (a damaged ``checkpoint.json``, a missing ``checkpoint.zip``).
     :raises Exception: whatever building or training the agent raises (e.g. ``TypeError`` for
         an SB3 keyword argument that does not exist).
     """
@@ -681,9 +747,9 @@ def train_run(cfg: DictConfig, run_dir: str | Path) -> RunOutcome:
     check_config(cfg)
     files = RunFiles(Path(run_dir))
     config = _fingerprint(cfg)
-    meta = read_json(files.checkpoint_meta)
-    if meta is not None and meta.get("config") != config:
-        changes = _differences(meta.get("config") or {}, config)
+    meta = read_checkpoint_meta(files)
+    if meta is not None and meta["config"] != config:
+        changes = _differences(meta["config"], config)
         raise RunDirConflict(
             f"{files.root} holds a run of another configuration ({'; '.join(changes[:3])}); "
             "choose another output directory (hydra.run.dir=... or name=...) or delete it."
@@ -691,14 +757,18 @@ def train_run(cfg: DictConfig, run_dir: str | Path) -> RunOutcome:
     previous = read_json(files.summary)
     if previous is not None and previous.get("status") == "finished":
         return RunOutcome("skipped", previous)
-    resume = meta is not None and files.checkpoint.exists()
-    if not resume and (previous is not None or meta is not None):
-        files.clear()
-
+    resume = meta is not None
+    if not resume and previous is None and files.results():
+        raise RunDirConflict(
+            f"{files.root} holds results ({', '.join(p.name for p in files.results())}) but "
+            f"no readable {files.summary.name} or {files.checkpoint_meta.name}, so it cannot "
+            f"resume; delete {files.root} to start over, or choose another output directory."
+        )
     algorithm = get_algorithm(cfg.algo.name)
     env = make_env_factory(cfg)
     torch.set_num_threads(cfg.torch_threads)
-    files.root.mkdir(parents=True, exist_ok=True)
+    if not resume and files.holds_run():
+        files.clear()  # an earlier attempt that never reached a checkpoint
     context = AgentContext(
         cfg,
         env,
@@ -707,6 +777,9 @@ def train_run(cfg: DictConfig, run_dir: str | Path) -> RunOutcome:
         monitor_dir=str(files.monitor),
     )
     agent = algorithm.make(context)
+    if on_accept is not None:
+        on_accept()
+    files.root.mkdir(parents=True, exist_ok=True)
     atomic_write_text(files.config, OmegaConf.to_yaml(cfg))
     try:
         resumed_from = None
@@ -811,11 +884,17 @@ def one_line(error: BaseException) -> str:
     return f"{type(error).__name__}: {message}" if message else type(error).__name__
 
 
-def _failed_summary(cfg: DictConfig, files: RunFiles, error: str) -> dict[str, Any]:
-    meta = read_json(files.checkpoint_meta) or {}
+def _stopped_summary(
+    cfg: DictConfig, files: RunFiles, status: str, error: str | None = None
+) -> dict[str, Any]:
+    """The summary of a run that stopped before its end: as far as its checkpoint goes."""
+    try:
+        meta = read_checkpoint_meta(files) or {}
+    except RunDirConflict:
+        meta = {}
     return summarize(
         cfg,
-        "failed",
+        status,
         int(meta.get("num_timesteps", 0)),
         float(meta.get("wall_time_s", 0.0)),
         read_eval_rows(files.eval_csv),
@@ -823,37 +902,56 @@ def _failed_summary(cfg: DictConfig, files: RunFiles, error: str) -> dict[str, A
     )
 
 
+def _write_hydra_files(cfg: DictConfig, files: RunFiles) -> None:
+    """What Hydra would write to ``.hydra/`` (``hydra.output_subdir`` is ``null`` in
+    ``conf/train.yaml``, so that a refused run does not overwrite another run's)."""
+    files.hydra.mkdir(parents=True, exist_ok=True)
+    atomic_write_text(files.hydra / "config.yaml", OmegaConf.to_yaml(cfg))
+    atomic_write_text(files.hydra / "hydra.yaml", OmegaConf.to_yaml(HydraConfig.instance().cfg))
+    overrides = HydraConfig.get().overrides.task
+    atomic_write_text(files.hydra / "overrides.yaml", OmegaConf.to_yaml(overrides))
+
+
 def run_task(cfg: DictConfig) -> dict[str, Any] | None:
     """Hydra's task function: one run, which never raises (a failure is recorded in the run's
     ``summary.json``, the sweep's job marker and :data:`FAILED_RUNS`) so that one failing job of
-    a sweep does not stop the others."""
+    a sweep does not stop the others. A run refused because its directory holds another run
+    (:func:`train_run`) is recorded only in the sweep's marker and :data:`FAILED_RUNS`."""
     hydra_cfg = HydraConfig.get()
     multirun = hydra_cfg.mode == RunMode.MULTIRUN
     run_dir = Path(hydra_cfg.runtime.output_dir)
     files = RunFiles(run_dir)
-    token = sweep.read_sweep_token(Path(hydra_cfg.sweep.dir)) if multirun else None
+    sweep_dir = Path(hydra_cfg.sweep.dir)
+    token = sweep.read_sweep_token(sweep_dir) if multirun else None
+    accepted = False
+
+    def accept() -> None:
+        nonlocal accepted
+        accepted = True
+        _write_hydra_files(cfg, files)
+
     try:
-        outcome = train_run(cfg, run_dir)
+        outcome = train_run(cfg, run_dir, on_accept=accept)
     except Exception as e:
         message = one_line(e)
-        previous = read_json(files.summary)
-        # Another configuration's error must not overwrite the run that lives here.
-        if isinstance(e, RunDirConflict) or (previous or {}).get("status") == "finished":
-            summary = previous
-        else:
-            summary = _failed_summary(cfg, files, message)
-            files.root.mkdir(parents=True, exist_ok=True)
+        if accepted or not files.holds_run():
+            summary = _stopped_summary(cfg, files, "failed", message)
+            if not accepted:
+                accept()
             atomic_write_text(files.error, traceback.format_exc())
             write_json(files.summary, summary)
+        else:  # refused: the directory belongs to another run, leave it as it is
+            summary = None
         if multirun:  # SweepSummary reports the failures at the end of the sweep
-            sweep.write_job_marker(run_dir, token, "failed", message)
-            log.error("failed: %s (%s)", run_dir, message)
+            sweep.write_job_marker(sweep_dir, token, hydra_cfg.job.num, run_dir, "failed", message)
         else:
             FAILED_RUNS.append(f"{run_dir}: {message}")
-            print(f"pamdp train: error: {message}", file=sys.stderr)
+        # Not logged: the job's log file may be the refused run's.
+        print(f"pamdp train: error: {message}" + (f" ({run_dir})" if multirun else ""),
+              file=sys.stderr)
         return summary
     if multirun:
-        sweep.write_job_marker(run_dir, token, outcome.status, None)
+        sweep.write_job_marker(sweep_dir, token, hydra_cfg.job.num, run_dir, outcome.status, None)
     if outcome.status == "skipped":
         log.info("skipped %s: it has finished already (summary.json)", run_dir)
     elif outcome.resumed_from is not None:

@@ -61,6 +61,9 @@ save_replay_buffer: false
 verbose: 0
 
 hydra:
+  # pamdp writes .hydra/ itself once the run is accepted, so that a refused run leaves the
+  # directory it refused as it was.
+  output_subdir: null
   run:
     dir: runs/${name}/${env.id}/${algo.label}/seed${seed}
   sweep:
