@@ -3,7 +3,9 @@ API (save/load, seeding, bad input) and short learning runs on ``PamdpBandit-v0`
 
 from __future__ import annotations
 
+import json
 import math
+import re
 import zipfile
 from pathlib import Path
 from typing import Any
@@ -401,6 +403,30 @@ def test_load_rejects_corrupted_and_foreign_files(tmp_path: Path) -> None:
         PDQN.load(tmp_path / "missing.zip")
     with pytest.raises(ValueError, match="trained on"):
         PDQN.load(tmp_path / "good.zip", "Platform-v0")
+
+
+@pytest.mark.parametrize(
+    ("edit", "message"),
+    [
+        (lambda m: {k: v for k, v in m.items() if k != "num_episodes"},
+         "the key 'num_episodes' is missing"),
+        (lambda m: [m], "must be a JSON object, got a list"),
+        (lambda m: {**m, "layout": {**m["layout"], "shapes": "(1,)"}}, "'layout.shapes' must be"),
+        (lambda m: {**m, "config": []}, "'config' must be dict, got a list"),
+        (lambda m: {**m, "class": "os:path"}, "which is not a baseline agent"),
+    ],
+    ids=["missing-key", "list", "shapes-str", "config-list", "class"],
+)
+def test_hand_edited_metadata_gives_a_value_error_naming_the_key(
+    tmp_path: Path, edit: Any, message: str
+) -> None:
+    small_agent("pdqn").save(tmp_path / "good.zip")
+    edited = tmp_path / "edited.zip"
+    with zipfile.ZipFile(tmp_path / "good.zip") as src, zipfile.ZipFile(edited, "w") as dst:
+        dst.writestr("baseline.json", json.dumps(edit(json.loads(src.read("baseline.json")))))
+        dst.writestr("state.pt", src.read("state.pt"))
+    with pytest.raises(ValueError, match=re.escape(message)):
+        PDQN.load(edited)
 
 
 def test_non_pamdp_env_and_bad_hyperparameters() -> None:

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import json
+import re
 import zipfile
 from typing import ClassVar
 
@@ -349,6 +351,69 @@ def test_corrupted_and_mismatched_checkpoints_are_refused(checkpoint, tmp_path):
     with pytest.raises(ValueError, match="was trained on actions"):
         pamdp.HybridPolicy.load(checkpoint, env="Platform-v0")
     assert checkpoint.exists(), "a failed load must not touch the checkpoint"
+
+
+def _rewrite(checkpoint, target, edit_meta=None, edit_blobs=None):
+    """A copy of ``checkpoint`` with ``hybrid.json`` and/or the inner archives edited."""
+    with zipfile.ZipFile(checkpoint) as src:
+        members = {name: src.read(name) for name in src.namelist()}
+    meta = json.loads(members["hybrid.json"])
+    if edit_meta is not None:
+        meta = edit_meta(meta)
+    members["hybrid.json"] = json.dumps(meta).encode()
+    if edit_blobs is not None:
+        edit_blobs(members)
+    with zipfile.ZipFile(target, "w") as dst:
+        for name, data in members.items():
+            dst.writestr(name, data)
+    return target
+
+
+def _without(meta, key):
+    del meta[key]
+    return meta
+
+
+def _swap(members):
+    members["discrete.zip"], members["continuous.zip"] = (
+        members["continuous.zip"], members["discrete.zip"]
+    )
+
+
+@pytest.mark.parametrize(
+    ("edit_meta", "edit_blobs", "message"),
+    [
+        (lambda m: _without(m, "include_action"), None, "the key 'include_action' is missing"),
+        (lambda m: [m], None, "must be a JSON object, got a list"),
+        (lambda m: {**m, "layout": []}, None, "'layout' must be a JSON object, got a list"),
+        (lambda m: {**m, "cycle_steps": "ab"}, None, "'cycle_steps' must be a list"),
+        (lambda m: {**m, "cycle_steps": [5]}, None, "cycle_steps must be two positive"),
+        (lambda m: {**m, "partner_epsilon": 2}, None, "partner_epsilon must be a probability"),
+        (lambda m: {**m, "discrete": {**m["discrete"], "class": "os:path"}}, None,
+         "'os:path', which is not an SB3 algorithm class"),
+        (lambda m: {**m, "discrete": {**m["discrete"], "class": ""}}, None, "is not available"),
+        (lambda m: {**m, "discrete": {**m["discrete"], "class": "nope.nope:DQN"}}, None,
+         "is not available"),
+        (lambda m: {**m, "layout": {**m["layout"], "low": m["layout"]["low"][:1]}}, None,
+         "need 2 bounds, it has 1 low"),
+        (None, lambda b: b.update({"continuous.zip": b["continuous.zip"][:-200]}),
+         "Cannot load the continuous agent"),
+        (lambda m: {**m, "discrete": m["continuous"], "continuous": m["discrete"]}, _swap,
+         "are the roles swapped"),
+    ],
+    ids=["missing-key", "list", "layout-list", "cycle-str", "cycle-short", "epsilon",
+         "not-a-class", "empty-class", "no-module", "short-bounds", "truncated-inner", "swapped"],
+)
+@pytest.mark.parametrize("env", [None, BANDIT], ids=["no-env", "env"])
+def test_hand_edited_or_damaged_checkpoints_give_a_value_error(
+    checkpoint, tmp_path, edit_meta, edit_blobs, message, env
+):
+    damaged = _rewrite(checkpoint, tmp_path / "damaged.zip", edit_meta, edit_blobs)
+    if env is not None and edit_blobs is _swap:
+        message = "Observation spaces do not match"  # SB3 checks the spaces against the env
+    with pytest.raises(ValueError, match=re.escape(message)) as info:
+        pamdp.HybridPolicy.load(damaged, env=env)
+    assert str(damaged) in str(info.value)
 
 
 def test_hundreds_of_turns_do_not_pile_up_callbacks():

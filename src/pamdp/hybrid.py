@@ -34,7 +34,14 @@ from pamdp.evaluation import (
     PeriodicEvaluation,
     make_env,
 )
-from pamdp.save_util import existing_zip_path, zip_path
+from pamdp.save_util import (
+    LAYOUT_SCHEMA,
+    check_meta,
+    existing_zip_path,
+    layout_from_meta,
+    layout_to_meta,
+    zip_path,
+)
 from pamdp.spaces import PamdpAction, ParameterLayout, check_pamdp_action_space
 from pamdp.wrappers.views import DiscreteView, ParameterView, make_views, with_action
 
@@ -47,6 +54,18 @@ _ROLES: tuple[Role, Role] = ("discrete", "continuous")
 #: Which partner explores while the other agent learns (see :class:`HybridPolicy`).
 PartnerExploration = Literal["discrete", "both", "none"]
 _PARTNER_EXPLORATION = ("discrete", "both", "none")
+#: What ``hybrid.json`` of a checkpoint holds (:func:`pamdp.save_util.check_meta`).
+_META_SCHEMA = {
+    "format": int,
+    "include_action": bool,
+    "partner_exploration": str,
+    "partner_epsilon": (float, str),
+    "cycle_steps": [int],
+    "layout": LAYOUT_SCHEMA,
+    "observation_shape": [int],
+    "discrete": {"name": str, "class": str},
+    "continuous": {"name": str, "class": str},
+}
 
 
 class HybridPolicy(PamdpAgent):
@@ -350,11 +369,7 @@ class HybridPolicy(PamdpAgent):
             "partner_exploration": self.partner_exploration,
             "partner_epsilon": self.partner_epsilon,
             "cycle_steps": [self.cycle_steps[r] for r in _ROLES],
-            "layout": {
-                "shapes": [list(s) for s in self.layout.shapes],
-                "low": self.layout.low.tolist(),
-                "high": self.layout.high.tolist(),
-            },
+            "layout": layout_to_meta(self.layout),
             "observation_shape": list(self.observation_space.shape),
         }
         for role in _ROLES:
@@ -393,19 +408,22 @@ class HybridPolicy(PamdpAgent):
             on an environment whose spaces differ from ``env``'s.
         """
         meta, blobs = _read_checkpoint(Path(path))
+        source = f"{path} (hybrid.json)"
         self = cls.__new__(cls)
         self.eval_history = []
-        self.include_action = bool(meta["include_action"])
-        self.partner_exploration = _check_partner_exploration(meta["partner_exploration"])
-        self.partner_epsilon = meta["partner_epsilon"]
-        self._partner_epsilon = _epsilon_schedule(self.partner_epsilon)
+        self.include_action = meta["include_action"]
+        try:
+            self.partner_exploration = _check_partner_exploration(meta["partner_exploration"])
+            self.partner_epsilon = meta["partner_epsilon"]
+            self._partner_epsilon = _epsilon_schedule(self.partner_epsilon)
+            if len(meta["cycle_steps"]) != 2 or min(meta["cycle_steps"]) < 1:
+                raise ValueError(f"cycle_steps must be two positive integers, got "
+                                 f"{meta['cycle_steps']}.")
+        except ValueError as e:
+            raise ValueError(f"{source} is not valid pamdp checkpoint metadata: {e}") from e
         self.seed, self.verbose, self.tensorboard_log = seed, verbose, tensorboard_log
-        saved = meta["layout"]
-        saved_layout = ParameterLayout(
-            tuple(tuple(s) for s in saved["shapes"]),
-            np.asarray(saved["low"], np.float64),
-            np.asarray(saved["high"], np.float64),
-        )
+        saved_layout = layout_from_meta(meta["layout"], source)
+        classes = {role: _import_class(meta[role]["class"], path) for role in _ROLES}
         if env is not None:
             self._connect_envs(
                 _make_venv(env, n_envs, vec_env_cls, seed, monitor_dir, append=True)
@@ -418,15 +436,17 @@ class HybridPolicy(PamdpAgent):
         self.models = {}
         self.algorithm_kwargs = {role: {} for role in _ROLES}
         for role in _ROLES:
-            algo_cls = _import_class(meta[role]["class"], path)
+            algo_cls = classes[role]
             try:
                 self.models[role] = algo_cls.load(
                     io.BytesIO(blobs[role]), env=self.views.get(role), device=device
                 )
-            except (ValueError, KeyError, zipfile.BadZipFile, RuntimeError) as e:
+            except Exception as e:  # a damaged archive fails in many ways inside SB3
                 raise ValueError(
-                    f"Cannot load the {role} agent ({algo_cls.__name__}) from {path}: {e}"
+                    f"Cannot load the {role} agent ({algo_cls.__name__}) from {path}: "
+                    f"{type(e).__name__}: {e}"
                 ) from e
+        _check_roles(path, meta, saved_layout, self.models)
         if env is not None:
             self.cycle_steps = self._turn_lengths(tuple(meta["cycle_steps"]))
             self._connect_models()
@@ -619,14 +639,16 @@ def _read_checkpoint(path: Path) -> tuple[dict[str, Any], dict[str, bytes]]:
                 )
             meta = json.loads(archive.read("hybrid.json"))
             blobs = {role: archive.read(f"{role}.zip") for role in _ROLES}
-    except (zipfile.BadZipFile, EOFError, json.JSONDecodeError, zipfile.LargeZipFile) as e:
+    except (
+        zipfile.BadZipFile, EOFError, ValueError, zipfile.LargeZipFile, OSError
+    ) as e:  # json.JSONDecodeError and UnicodeDecodeError are ValueErrors
         raise ValueError(f"{path} is corrupted or not a pamdp checkpoint: {e}") from e
-    if meta.get("format") != CHECKPOINT_FORMAT:
+    if isinstance(meta, dict) and meta.get("format") != CHECKPOINT_FORMAT:
         raise ValueError(
             f"{path} has checkpoint format {meta.get('format')!r}; this version of pamdp reads "
             f"format {CHECKPOINT_FORMAT}."
         )
-    return meta, blobs
+    return check_meta(meta, _META_SCHEMA, f"{path} (hybrid.json)"), blobs
 
 
 def _check_same_problem(
@@ -652,11 +674,46 @@ def _import_class(qualified: str, path: str | Path) -> type[BaseAlgorithm]:
     module, _, name = qualified.partition(":")
     try:
         cls = getattr(importlib.import_module(module), name)
-    except (ImportError, AttributeError) as e:
+    except (ImportError, AttributeError, ValueError) as e:
         raise ValueError(
-            f"{path} needs the algorithm {qualified}, which is not available: {e}"
+            f"{path} needs the algorithm {qualified!r}, which is not available: {e}"
         ) from e
+    if not (isinstance(cls, type) and issubclass(cls, BaseAlgorithm)):
+        raise ValueError(f"{path} names {qualified!r}, which is not an SB3 algorithm class.")
     return cls
+
+
+def _check_roles(
+    path: str | Path,
+    meta: dict[str, Any],
+    layout: ParameterLayout,
+    models: dict[Role, BaseAlgorithm],
+) -> None:
+    """Each loaded model acts and observes as its role's view needs (e.g. not swapped)."""
+    obs_dim = int(np.prod(meta["observation_shape"]))
+    extra = layout.n_actions if meta["include_action"] else 0
+    expected = {
+        "discrete": (gym.spaces.Discrete(layout.n_actions), (obs_dim,)),
+        "continuous": (
+            gym.spaces.Box(-1.0, 1.0, (layout.dim,), np.float32),
+            (obs_dim + extra,),
+        ),
+    }
+    for role, (action_space, obs_shape) in expected.items():
+        model = models[role]
+        acts = model.action_space
+        same_action = (
+            type(acts) is type(action_space)
+            and getattr(acts, "n", None) == getattr(action_space, "n", None)
+            and acts.shape == action_space.shape
+        )
+        if not same_action or tuple(model.observation_space.shape) != obs_shape:
+            raise ValueError(
+                f"{path}: the {role} agent ({type(model).__name__}) acts in {acts} on "
+                f"observations of shape {model.observation_space.shape}, but the {role} agent "
+                f"of this checkpoint's problem acts in {action_space} on observations of shape "
+                f"{obs_shape} (are the roles swapped?)."
+            )
 
 
 def _version() -> str:

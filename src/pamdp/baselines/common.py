@@ -54,12 +54,31 @@ from pamdp.evaluation import (
     PeriodicEvaluation,
     make_env,
 )
-from pamdp.save_util import existing_zip_path, zip_path
+from pamdp.save_util import (
+    LAYOUT_SCHEMA,
+    check_meta,
+    existing_zip_path,
+    layout_from_meta,
+    layout_to_meta,
+    zip_path,
+)
 from pamdp.spaces import PamdpAction, ParameterLayout, check_pamdp_action_space
 
 CHECKPOINT_FORMAT = 1
 CHECKPOINT_META = "baseline.json"
 CHECKPOINT_TENSORS = "state.pt"
+#: What ``baseline.json`` of a checkpoint holds (:func:`pamdp.save_util.check_meta`).
+_META_SCHEMA = {
+    "format": int,
+    "class": str,
+    "config": dict,
+    "layout": LAYOUT_SCHEMA,
+    "observation_space": {"low": [float], "high": [float]},
+    "num_timesteps": int,
+    "num_episodes": int,
+    "seed": (int, type(None)),
+    "rng_state": dict,
+}
 AgentT = TypeVar("AgentT", bound="BaselineAgent")
 
 
@@ -702,11 +721,7 @@ class BaselineAgent(PamdpAgent, ABC):
             "algorithm": self.algorithm_name,
             "class": f"{type(self).__module__}:{type(self).__qualname__}",
             "config": dataclasses.asdict(self.config),
-            "layout": {
-                "shapes": [list(s) for s in self.layout.shapes],
-                "low": self.layout.low.tolist(),
-                "high": self.layout.high.tolist(),
-            },
+            "layout": layout_to_meta(self.layout),
             "observation_space": {
                 "low": np.asarray(obs_space.low, np.float64).tolist(),
                 "high": np.asarray(obs_space.high, np.float64).tolist(),
@@ -747,27 +762,23 @@ class BaselineAgent(PamdpAgent, ABC):
         path = existing_zip_path(path)
         meta, blob = _read_checkpoint(path)
         target = cls
-        recorded = _import_class(meta.get("class", ""), path)
+        recorded = _import_class(meta["class"], path)
         if cls is BaselineAgent or cls.__abstractmethods__ or issubclass(recorded, cls):
             target = recorded
         else:
             raise ValueError(
                 f"{path} holds a {recorded.__name__} checkpoint, not a {cls.__name__} one."
             )
+        source = f"{path} ({CHECKPOINT_META})"
+        layout = layout_from_meta(meta["layout"], source)
+        obs_meta = meta["observation_space"]
         try:
-            saved = meta["layout"]
-            layout = ParameterLayout(
-                tuple(tuple(s) for s in saved["shapes"]),
-                np.asarray(saved["low"], np.float64),
-                np.asarray(saved["high"], np.float64),
-            )
-            obs_meta = meta["observation_space"]
             obs_space = spaces.Box(
                 np.asarray(obs_meta["low"], np.float32), np.asarray(obs_meta["high"], np.float32)
             )
-            config = meta["config"]
-        except (KeyError, TypeError, ValueError) as e:
-            raise ValueError(f"{path} is not a valid baseline checkpoint: {e}") from e
+        except ValueError as e:
+            raise ValueError(f"{source} is not valid pamdp checkpoint metadata: {e}") from e
+        config = meta["config"]
         if env is None:
             boxes = [
                 spaces.Box(layout.low[s].astype(np.float32), layout.high[s].astype(np.float32))
@@ -922,13 +933,12 @@ def _read_checkpoint(path: Path) -> tuple[dict[str, Any], bytes]:
             blob = archive.read(CHECKPOINT_TENSORS)
     except (zipfile.BadZipFile, EOFError, json.JSONDecodeError, zipfile.LargeZipFile, OSError) as e:
         raise ValueError(f"{path} is corrupted or not a pamdp baseline checkpoint: {e}") from e
-    if not isinstance(meta, dict) or meta.get("format") != CHECKPOINT_FORMAT:
-        found = meta.get("format") if isinstance(meta, dict) else None
+    if isinstance(meta, dict) and meta.get("format") != CHECKPOINT_FORMAT:
         raise ValueError(
-            f"{path} has checkpoint format {found!r}; this version of pamdp reads format "
-            f"{CHECKPOINT_FORMAT}."
+            f"{path} has checkpoint format {meta.get('format')!r}; this version of pamdp reads "
+            f"format {CHECKPOINT_FORMAT}."
         )
-    return meta, blob
+    return check_meta(meta, _META_SCHEMA, f"{path} ({CHECKPOINT_META})"), blob
 
 
 def _import_class(qualified: str, path: Path) -> type[BaselineAgent]:
