@@ -429,6 +429,23 @@ def test_hand_edited_metadata_gives_a_value_error_naming_the_key(
         PDQN.load(edited)
 
 
+@pytest.mark.parametrize(
+    ("observation", "message"),
+    [
+        ([0.1, np.nan, 0.0], "non-finite value (nan at entry 1)"),
+        (np.zeros((0, 3)), "the batch of observations is empty"),
+        ([0.1, 0.2], "expected an observation of shape (3,)"),
+    ],
+    ids=["nan", "empty", "shape"],
+)
+@pytest.mark.parametrize("algo", ["pdqn", "qpamdp"])
+def test_predict_refuses_bad_observations_clearly(
+    algo: str, observation: Any, message: str
+) -> None:
+    with pytest.raises(ValueError, match=re.escape(message)):
+        small_agent(algo).predict(observation)
+
+
 def test_non_pamdp_env_and_bad_hyperparameters() -> None:
     with pytest.raises(TypeError, match="PAMDP action space"):
         PDQN("CartPole-v1")

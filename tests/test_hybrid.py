@@ -316,6 +316,57 @@ def test_nan_parameters_from_the_continuous_agent_stop_training_with_a_clear_err
         agent.learn(100)
 
 
+def test_predict_refuses_nan_parameters_from_the_continuous_agent():
+    agent = pamdp.HybridPolicy(BANDIT, FAST["dqn"], FAST["sac"], seed=0)
+    agent.continuous_model.predict = lambda obs, **kw: (np.full((len(obs), 2), np.nan), None)
+    with pytest.raises(ValueError, match="the continuous agent produced non-finite parameters"):
+        agent.predict([0.1, -0.2, 0.0])
+
+
+@pytest.mark.parametrize(
+    ("observation", "message"),
+    [
+        ([0.1, np.nan, 0.0], "non-finite value (nan at entry 1)"),
+        ([[0.1, 0.2, 0.0], [0.0, np.inf, 0.0]], "non-finite value (inf at row 1, entry 1)"),
+        (np.zeros((0, 3)), "the batch of observations is empty"),
+        ([0.1, 0.2], "expected an observation of shape (3,) or a batch (n, 3), got shape (2,)"),
+        ("abc", "not an array of numbers"),
+    ],
+    ids=["nan", "inf-in-batch", "empty", "shape", "text"],
+)
+@pytest.mark.parametrize("loaded", [False, True], ids=["trained", "loaded"])
+def test_predict_refuses_bad_observations_clearly(observation, message, loaded, tmp_path):
+    agent = pamdp.HybridPolicy(BANDIT, FAST["dqn"], FAST["sac"], seed=0)
+    if loaded:
+        agent.save(tmp_path / "agent")
+        agent = pamdp.HybridPolicy.load(tmp_path / "agent")
+    with pytest.raises(ValueError, match=re.escape(message)):
+        agent.predict(observation)
+
+
+@pytest.mark.parametrize("budget", [1.5, 0, -3, True, "100", float("nan"), None])
+def test_learn_refuses_a_budget_that_is_not_a_positive_integer(budget):
+    agent = pamdp.HybridPolicy(BANDIT, FAST["dqn"], FAST["sac"], seed=0)
+    with pytest.raises(ValueError, match="total_timesteps must be a positive integer"):
+        agent.learn(budget)
+    assert agent.num_timesteps == 0
+
+
+@pytest.mark.parametrize(
+    ("cycle_steps", "turns"),
+    [(np.int64(100), (100, 100)), ((np.int64(20), 40), (20, 40)), ([32, 60.0], (32, 60))],
+)
+def test_cycle_steps_take_any_whole_numbers(cycle_steps, turns):
+    agent = pamdp.HybridPolicy(BANDIT, FAST["dqn"], FAST["sac"], cycle_steps=cycle_steps)
+    assert tuple(agent.cycle_steps.values()) == turns
+
+
+@pytest.mark.parametrize("cycle_steps", [1.5, "ab", True, (True, 10), (10,), (1, 2, 3), 0, {}])
+def test_bad_cycle_steps_are_refused_clearly(cycle_steps):
+    with pytest.raises(ValueError, match=r"cycle_steps must be a positive integer or a pair"):
+        pamdp.HybridPolicy(BANDIT, FAST["dqn"], FAST["sac"], cycle_steps=cycle_steps)
+
+
 @pytest.fixture
 def checkpoint(tmp_path):
     agent = pamdp.HybridPolicy(BANDIT, FAST["dqn"], FAST["sac"], seed=0)

@@ -31,6 +31,7 @@ SUMMARY_KEYS = {
     "preset",
     "status",
     "total_timesteps",
+    "requested_timesteps",
     "best_mean_return",
     "final_mean_return",
     "best_success_rate",
@@ -139,6 +140,7 @@ def test_a_run_writes_every_artifact(tiny_run: tuple[Path, subprocess.CompletedP
         "preset": "tuned",
         "status": "finished",
         "total_timesteps": 300,
+        "requested_timesteps": 300,
         "best_mean_return": pytest.approx(max(returns)),
         "final_mean_return": pytest.approx(returns[-1]),
         "best_success_rate": None,
@@ -233,6 +235,16 @@ def test_a_damaged_run_is_refused_not_restarted(
     assert len(lines) == 1, result.stderr
     assert expected in lines[0] and f"delete {run_dir}" in lines[0]
     assert snapshot(run_dir) == before
+
+
+def test_the_summary_tells_trained_from_requested_steps() -> None:
+    """PPO's turns are whole rollouts: 3000 requested steps can train 3072."""
+    cfg = OmegaConf.create(
+        {"algo": {"name": "hybrid"}, "env": {"id": "Platform-v0"}, "discrete": {"name": "ppo"},
+         "continuous": {"name": "ppo"}, "seed": 0, "preset": "tuned", "total_timesteps": 3000}
+    )
+    summary = train.summarize(cfg, "finished", 3072, 10.0, [])
+    assert summary["total_timesteps"] == 3072 and summary["requested_timesteps"] == 3000
 
 
 def test_a_killed_run_resumes_from_its_checkpoint(tmp_path: Path) -> None:

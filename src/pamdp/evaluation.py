@@ -5,6 +5,7 @@ from __future__ import annotations
 import csv
 import io
 import math
+import numbers
 import os
 import time
 from collections.abc import Callable
@@ -53,6 +54,22 @@ class Evaluation:
     @property
     def mean_length(self) -> float:
         return float(np.mean(self.lengths))
+
+
+def positive_int(name: str, value: Any) -> int:
+    """``value`` as an ``int`` if it is a positive whole number (``100``, ``np.int64(100)``,
+    ``1e5``; not ``1.5``, ``True`` or ``"100"``).
+
+    :raises ValueError: naming ``name`` and the value otherwise.
+    """
+    if (
+        isinstance(value, numbers.Real)
+        and not isinstance(value, bool)
+        and float(value).is_integer()
+        and value >= 1
+    ):
+        return int(value)
+    raise ValueError(f"{name} must be a positive integer, got {value!r}.")
 
 
 def evaluate_pamdp_policy(
@@ -160,6 +177,36 @@ class PamdpAgent:
 
     def save(self, path: str | Path) -> None:
         raise NotImplementedError
+
+    def _observation_batch(self, observation: Any) -> tuple[np.ndarray, bool]:
+        """``observation`` as a float32 batch ``(n, obs_dim)``, and whether it was one state.
+
+        :raises ValueError: for a shape other than ``(obs_dim,)`` or ``(n, obs_dim)``, an empty
+            batch, or values that are NaN or infinite.
+        """
+        shape = tuple(self.observation_space.shape)
+        try:
+            obs = np.asarray(observation, np.float32)
+        except (TypeError, ValueError) as e:
+            raise ValueError(f"predict: the observation is not an array of numbers: {e}") from e
+        single = obs.ndim == 1
+        batch = obs[None] if single else obs
+        if batch.ndim != 2 or batch.shape[1:] != shape:
+            raise ValueError(
+                f"predict: expected an observation of shape {shape} or a batch (n, {shape[0]}),"
+                f" got shape {obs.shape}."
+            )
+        if len(batch) == 0:
+            raise ValueError(f"predict: the batch of observations is empty (shape {obs.shape}).")
+        bad = ~np.isfinite(batch)
+        if bad.any():
+            row, column = np.argwhere(bad)[0]
+            where = f"entry {column}" if single else f"row {row}, entry {column}"
+            raise ValueError(
+                f"predict: the observation has a non-finite value ({batch[row, column]} at "
+                f"{where})."
+            )
+        return batch, single
 
     def evaluate(
         self,

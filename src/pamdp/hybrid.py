@@ -10,7 +10,7 @@ import math
 import os
 import sys
 import zipfile
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any, Literal
 
@@ -33,6 +33,7 @@ from pamdp.evaluation import (
     PamdpAgent,
     PeriodicEvaluation,
     make_env,
+    positive_int,
 )
 from pamdp.save_util import (
     LAYOUT_SCHEMA,
@@ -213,17 +214,21 @@ class HybridPolicy(PamdpAgent):
             self.models[role].set_logger(_make_logger(self.verbose, self.tensorboard_log, name))
 
     def _turn_lengths(self, cycle_steps: int | tuple[int, int] | None) -> dict[Role, int]:
-        if cycle_steps is None:
-            wanted = DEFAULT_TURN_STEPS
-        elif isinstance(cycle_steps, int):
-            wanted = (cycle_steps, cycle_steps)
-        else:
-            wanted = tuple(cycle_steps)
-        if len(wanted) != 2 or any(int(w) != w or w < 1 for w in wanted):
-            raise ValueError(
-                "cycle_steps must be a positive integer or a pair (discrete, continuous) of "
-                f"positive integers, got {cycle_steps!r}."
+        wanted = DEFAULT_TURN_STEPS
+        if cycle_steps is not None:
+            sequence = isinstance(cycle_steps, Sequence | np.ndarray) and not isinstance(
+                cycle_steps, str
             )
+            pair = list(cycle_steps) if sequence else [cycle_steps, cycle_steps]
+            try:
+                if len(pair) != 2:
+                    raise ValueError
+                wanted = tuple(positive_int("cycle_steps", steps) for steps in pair)
+            except ValueError:
+                raise ValueError(
+                    "cycle_steps must be a positive integer or a pair (discrete, continuous) of "
+                    f"positive integers, got {cycle_steps!r}."
+                ) from None
         turns = {}
         for role, steps in zip(_ROLES, wanted):
             rollout = self._rollout_size(role)
@@ -276,10 +281,9 @@ class HybridPolicy(PamdpAgent):
         :param progress_bar: show one progress bar over the whole call (needs tqdm).
         :return: ``self``.
         """
-        if total_timesteps < 1:
-            raise ValueError(f"total_timesteps must be positive, got {total_timesteps}.")
+        total_timesteps = positive_int("total_timesteps", total_timesteps)
         start = self.num_timesteps
-        end = start + int(total_timesteps)
+        end = start + total_timesteps
         per_cycle = sum(self.cycle_steps.values())
         for role, model in self.models.items():
             share = total_timesteps * self.cycle_steps[role] / per_cycle
@@ -343,10 +347,10 @@ class HybridPolicy(PamdpAgent):
         :param deterministic: act greedily (no exploration) with both agents.
         :return: ``((k, (p_0, ..., p_{K-1})), None)`` for one observation, or a list of such
             actions for a batch (the ``None`` mirrors SB3's recurrent state).
+        :raises ValueError: for an observation of the wrong shape, an empty batch, a NaN or
+            infinite observation, or non-finite parameters from the continuous agent.
         """
-        obs = np.asarray(observation, np.float32)
-        single = obs.ndim == 1
-        batch = obs[None] if single else obs
+        batch, single = self._observation_batch(observation)
         ks = np.asarray(self.models["discrete"].predict(batch, deterministic=deterministic)[0])
         ks = ks.reshape(len(batch)).astype(np.int64)
         parameter_obs = (
@@ -354,6 +358,8 @@ class HybridPolicy(PamdpAgent):
         )
         normalized = self.models["continuous"].predict(parameter_obs, deterministic=deterministic)
         env_params = self.layout.to_env(np.asarray(normalized[0]).reshape(len(batch), -1))
+        for k, p in zip(ks, env_params):
+            self.layout.check_finite(k, p, "the continuous agent")
         actions = [self.layout.action(k, p) for k, p in zip(ks, env_params)]
         return (actions[0] if single else actions), None
 

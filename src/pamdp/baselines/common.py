@@ -53,6 +53,7 @@ from pamdp.evaluation import (
     PamdpAgent,
     PeriodicEvaluation,
     make_env,
+    positive_int,
 )
 from pamdp.save_util import (
     LAYOUT_SCHEMA,
@@ -639,14 +640,12 @@ class BaselineAgent(PamdpAgent, ABC):
         """
         if total_timesteps is None and total_episodes is None:
             raise ValueError("Give total_timesteps and/or total_episodes.")
-        for name, value in (
-            ("total_timesteps", total_timesteps),
-            ("total_episodes", total_episodes),
-        ):
-            if value is not None and value < 1:
-                raise ValueError(f"{name} must be positive, got {value}.")
-        end_t = None if total_timesteps is None else self.num_timesteps + int(total_timesteps)
-        end_e = None if total_episodes is None else self.num_episodes + int(total_episodes)
+        if total_timesteps is not None:
+            total_timesteps = positive_int("total_timesteps", total_timesteps)
+        if total_episodes is not None:
+            total_episodes = positive_int("total_episodes", total_episodes)
+        end_t = None if total_timesteps is None else self.num_timesteps + total_timesteps
+        end_e = None if total_episodes is None else self.num_episodes + total_episodes
         evaluator = None
         if eval_env is not None:
             evaluator = PeriodicEvaluation(
@@ -695,11 +694,11 @@ class BaselineAgent(PamdpAgent, ABC):
             protocol); otherwise the training exploration.
         :return: ``((k, (p_0, ..., p_{K-1})), None)`` for one observation, or a list of actions
             for a batch; parameters are in the environment's units and bounds.
-        :raises ValueError: if the networks produce non-finite values.
+        :raises ValueError: for an observation of the wrong shape, an empty batch, a NaN or
+            infinite observation, or if the networks produce non-finite values.
         """
-        obs = np.asarray(observation, np.float32)
-        single = obs.ndim == 1
-        agent_obs = self.preprocess(obs[None] if single else obs)
+        batch, single = self._observation_batch(observation)
+        agent_obs = self.preprocess(batch)
         ks, params = self._predict_normalised(agent_obs, deterministic)
         env_params = self._to_env_params(np.asarray(params).reshape(len(agent_obs), -1))
         actions = [self.layout.action(int(k), p) for k, p in zip(ks, env_params)]

@@ -583,6 +583,8 @@ def summarize(
 ) -> dict[str, Any]:
     """The ``summary.json`` of a run.
 
+    ``total_timesteps`` is the PAMDP steps trained, ``requested_timesteps`` the budget asked
+    for (turns are whole rollouts, so an on-policy agent may train up to one rollout more).
     ``best_*`` is the evaluation with the highest mean return (the earliest of ties), its
     success rate included; ``final_*`` the last evaluation. Unknown values are ``null``.
     """
@@ -598,6 +600,7 @@ def summarize(
         "preset": cfg.get("preset") if uses_pair else None,
         "status": status,
         "total_timesteps": int(timesteps),
+        "requested_timesteps": None if cfg.total_timesteps is None else int(cfg.total_timesteps),
         "best_mean_return": best.get("mean_return"),
         "final_mean_return": final.get("mean_return"),
         "best_success_rate": best.get("success_rate"),
@@ -811,6 +814,13 @@ def train_run(
                 callback=session.on_evaluation,
             )
         agent.save(files.final_model)
+        if agent.num_timesteps != cfg.total_timesteps:
+            log.info(
+                "trained %d PAMDP steps for total_timesteps=%d: turns are whole rollouts "
+                "(summary.json: total_timesteps, requested_timesteps)",
+                agent.num_timesteps,
+                cfg.total_timesteps,
+            )
         return RunOutcome("finished", session.write_summary("finished"), resumed_from)
     finally:
         close = getattr(agent, "close", None)
