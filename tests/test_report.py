@@ -8,6 +8,7 @@ import json
 import math
 import re
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pandas as pd
@@ -600,3 +601,60 @@ def test_display_names() -> None:
     assert report.method_label("hybrid", "foo", "tqc") == "FOO–TQC"
     assert report.display_name("mpdqn") == "MP-DQN"
     assert report.env_slug("ALE/Pong v5") == "ale-pong-v5"
+
+
+def _write_config(run_dir: Path, spec: dict, **changes: Any) -> None:
+    """The ``checkpoint.json`` pamdp train writes, as far as the report reads it."""
+    config = {"env": {"id": spec["env"]}, "seed": spec["seed"], "lr": 1e-3, **changes}
+    (run_dir / "checkpoint.json").write_text(json.dumps({"format": 1, "config": config}))
+
+
+def test_a_copy_of_a_run_is_counted_once(tmp_path: Path) -> None:
+    spec = _run_spec("hybrid", "Platform-v0", "dqn", "sac", 0, [0.1, 0.5], None, 0)
+    for name in ("sw", "sw_copy"):
+        _write_run(tmp_path / name / "run", spec)
+        _write_config(tmp_path / name / "run", spec)
+    with pytest.warns(report.ReportWarning, match="a copy of .*sw/run"):
+        data = report.load_sweep([tmp_path / "sw", tmp_path / "sw_copy"])
+    assert len(data.runs) == 1 and data.runs["path"][0] == str(tmp_path / "sw" / "run")
+    assert [s.path for s in data.skipped] == [tmp_path / "sw_copy" / "run"]
+    code, out, _ = _run_main([str(tmp_path / "sw"), str(tmp_path / "sw_copy")])
+    assert code == 0 and "over 1 seed" in out and "over 2 seeds" not in out
+
+
+def test_runs_of_one_seed_with_different_configurations_are_counted_with_a_warning(
+    tmp_path: Path,
+) -> None:
+    spec = _run_spec("hybrid", "Platform-v0", "dqn", "sac", 0, [0.1, 0.5], None, 0)
+    for name, lr in (("a", 1e-3), ("b", 3e-4)):
+        _write_run(tmp_path / name, spec)
+        _write_config(tmp_path / name, spec, lr=lr)
+    with pytest.warns(report.ReportWarning, match="different or unknown configurations"):
+        data = report.load_sweep([tmp_path])
+    assert len(data.runs) == 2 and not data.skipped
+
+
+@pytest.mark.parametrize(
+    ("row", "reason"),
+    [
+        ("3000,0.2", "line 4: 2 values for 5 columns"),
+        ("3000,abc,0.5,,102", "line 4: mean_return='abc' is not a number"),
+        (",0.2,0.5,,102", "line 4: timesteps is '', not a number"),
+        ("3000,0.2,0.5,,102,7", "line 4: 6 values for 5 columns"),
+    ],
+    ids=["truncated", "text", "no-timesteps", "extra-cell"],
+)
+def test_a_malformed_eval_csv_row_skips_the_run_with_its_reason(
+    tmp_path: Path, row: str, reason: str
+) -> None:
+    good = _run_spec("hybrid", "Platform-v0", "dqn", "sac", 0, [0.1, 0.5], None, 0)
+    bad = _run_spec("hybrid", "Platform-v0", "dqn", "sac", 1, [0.1, 0.5], None, 0)
+    _write_run(tmp_path / "good", good)
+    _write_run(tmp_path / "bad", bad)
+    with open(tmp_path / "bad" / "eval.csv", "a") as f:
+        f.write(row + "\n")
+    with pytest.warns(report.ReportWarning, match=re.escape(reason)):
+        data = report.load_sweep([tmp_path])
+    assert list(data.runs["seed"]) == [0]
+    assert [s.path for s in data.skipped] == [tmp_path / "bad"]
+    assert reason in data.skipped[0].reason and "eval.csv" in data.skipped[0].reason

@@ -111,20 +111,62 @@ def atomic_write_text(path: str | os.PathLike, text: str) -> None:
     os.replace(tmp, path)
 
 
+#: The columns every ``eval.csv`` must have; the others may be missing or empty (NaN).
+REQUIRED_EVAL_COLUMNS = ("timesteps", "mean_return")
+
+
+def read_eval_csv(path: str | os.PathLike) -> list[dict[str, float]]:
+    """The rows of an ``eval.csv``, every value a float (an empty cell is NaN).
+
+    :raises ValueError: naming the file and line of a malformed row (too few or too many
+        cells, a value that is not a number, a missing or non-finite ``timesteps`` or
+        ``mean_return``) or a header without the :data:`REQUIRED_EVAL_COLUMNS`.
+    """
+    with open(path, newline="", encoding="utf-8") as f:
+        lines = list(csv.reader(f))
+    if not lines:
+        return []
+    header = lines[0]
+    missing = [c for c in REQUIRED_EVAL_COLUMNS if c not in header]
+    if missing:
+        raise ValueError(f"{path}: the header lacks the column(s) {', '.join(missing)}.")
+    rows = []
+    for number, cells in enumerate(lines[1:], start=2):
+        if not cells:
+            continue  # a blank line
+        if len(cells) != len(header):
+            raise ValueError(
+                f"{path}, line {number}: {len(cells)} values for {len(header)} columns "
+                f"({','.join(cells)!r}; a truncated or hand-edited row)."
+            )
+        row = {}
+        for column, cell in zip(header, cells):
+            try:
+                row[column] = float(cell) if cell.strip() else math.nan
+            except ValueError:
+                raise ValueError(
+                    f"{path}, line {number}: {column}={cell!r} is not a number."
+                ) from None
+        for column in REQUIRED_EVAL_COLUMNS:
+            if not math.isfinite(row[column]):
+                cell = cells[header.index(column)]
+                raise ValueError(f"{path}, line {number}: {column} is {cell!r}, not a number.")
+        rows.append(row)
+    return rows
+
+
 class EvalLog:
     """The rows of ``eval.csv``, rewritten atomically after every evaluation.
 
     Opening an existing log keeps its rows (a resumed run appends to them).
 
     :param path: the CSV file.
+    :raises ValueError: if the existing file has a malformed row (:func:`read_eval_csv`).
     """
 
     def __init__(self, path: str | os.PathLike) -> None:
         self.path = Path(path)
-        self.rows: list[dict[str, float]] = []
-        if self.path.exists():
-            with open(self.path, newline="", encoding="utf-8") as f:
-                self.rows = [{k: float(v) for k, v in row.items()} for row in csv.DictReader(f)]
+        self.rows: list[dict[str, float]] = read_eval_csv(self.path) if self.path.exists() else []
 
     def append(self, timesteps: int, evaluation: Evaluation, wall_time_s: float) -> None:
         self.rows.append(

@@ -8,8 +8,12 @@ A *sweep directory* holds run directories at any depth (Hydra's multirun layout 
 ``timesteps,mean_return,std_return,success_rate``, further columns ignored, one row per periodic
 evaluation, timesteps counted in PAMDP steps). Only runs whose ``summary.json`` says
 ``"status": "finished"`` are counted; every other run directory (``running``, ``failed``, an
-unreadable ``summary.json`` or ``eval.csv``) is *skipped*: it is listed with its path and reason in
-the report and announced with a :class:`ReportWarning` (a :class:`RuntimeWarning`).
+unreadable ``summary.json`` or ``eval.csv``, an ``eval.csv`` with a malformed row) is *skipped*:
+it is listed with its path and reason in the report and announced with a :class:`ReportWarning`
+(a :class:`RuntimeWarning`). A run is identified by its configuration and seed (the ``config``
+of its ``checkpoint.json``): a copy of a run already counted (the same sweep given twice, a
+copied directory) is skipped too; runs of one method, environment and seed whose
+configurations differ or are unknown are all counted, with a warning.
 
 Per-run metrics
 ---------------
@@ -303,26 +307,16 @@ def find_run_dirs(sweep_dir: Path) -> list[Path]:
 
 
 def _read_eval_csv(path: Path) -> pd.DataFrame:
-    """Read ``eval.csv`` into a frame with the four contract columns (an empty one if absent)."""
-    empty = pd.DataFrame({c: pd.Series(dtype=float) for c in _EVAL_COLUMNS})
-    if not path.is_file():
-        return empty
-    try:
-        frame = pd.read_csv(path)
-    except pd.errors.EmptyDataError:
-        return empty
-    missing = [c for c in ("timesteps", "mean_return") if c not in frame.columns]
-    if missing:
-        raise ValueError(f"{path}: missing column(s) {', '.join(missing)}")
+    """Read ``eval.csv`` into a frame with the four contract columns (an empty one if absent).
+
+    :raises ValueError: for a malformed row (:func:`pamdp.evaluation.read_eval_csv`).
+    """
+    from pamdp.evaluation import read_eval_csv
+
+    rows = read_eval_csv(path) if path.is_file() else []
     out = pd.DataFrame(
-        {
-            c: pd.to_numeric(frame[c], errors="coerce")
-            if c in frame.columns
-            else pd.Series(np.nan, index=frame.index)
-            for c in _EVAL_COLUMNS
-        }
-    ).astype(float)
-    out = out.dropna(subset=["timesteps", "mean_return"])
+        {c: pd.Series([row.get(c, np.nan) for row in rows], dtype=float) for c in _EVAL_COLUMNS}
+    )
     return out.sort_values("timesteps", kind="stable").reset_index(drop=True)
 
 
@@ -337,6 +331,17 @@ def _optional_name(value: Any) -> str | None:
     if value is None or (isinstance(value, float) and math.isnan(value)):
         return None
     return str(value)
+
+
+def _run_identity(run_dir: Path) -> str | None:
+    """What makes a run the run it is: the configuration ``pamdp train`` trained it with
+    (``checkpoint.json``, which leaves out keys that do not change the numbers, such as
+    ``device``), seed included; ``None`` if unknown."""
+    try:
+        config = json.loads((run_dir / "checkpoint.json").read_text(encoding="utf-8"))["config"]
+    except (OSError, ValueError, KeyError, TypeError):
+        return None
+    return json.dumps(config, sort_keys=True) if isinstance(config, dict) else None
 
 
 def _read_run(run_dir: Path) -> tuple[dict[str, Any], pd.DataFrame]:
@@ -366,7 +371,7 @@ def _read_run(run_dir: Path) -> tuple[dict[str, Any], pd.DataFrame]:
         raise ValueError(f"seed is not an integer: {summary['seed']!r}") from exc
     try:
         evals = _read_eval_csv(run_dir / "eval.csv")
-    except (OSError, ValueError, pd.errors.ParserError) as exc:
+    except (OSError, ValueError) as exc:
         raise ValueError(f"unreadable eval.csv ({exc})") from exc
 
     if len(evals):
@@ -434,12 +439,20 @@ def load_sweep(sweep_dirs: Sequence[Path | str]) -> SweepData:
     records: list[dict[str, Any]] = []
     curves: list[pd.DataFrame] = []
     skipped: list[SkippedRun] = []
+    counted: dict[str, Path] = {}  # run identity -> the directory counted for it
     for run_dir in run_dirs:
         try:
             record, evals = _read_run(run_dir)
         except ValueError as exc:
             skipped.append(SkippedRun(run_dir, str(exc)))
             continue
+        identity = _run_identity(run_dir)
+        if identity is not None and identity in counted:
+            reason = f"a copy of {counted[identity]} (same configuration and seed)"
+            skipped.append(SkippedRun(run_dir, reason))
+            continue
+        if identity is not None:
+            counted[identity] = run_dir
         record["run_id"] = len(records)
         records.append(record)
         curve = evals[["timesteps", "mean_return", "success_rate"]].copy()
@@ -468,7 +481,10 @@ def load_sweep(sweep_dirs: Sequence[Path | str]) -> SweepData:
     if dup.any():
         combos = sorted({f"{r.label} on {r.env} seed {r.seed}" for r in runs[dup].itertuples()})
         warnings.warn(
-            f"duplicate runs (all counted): {'; '.join(combos)}", ReportWarning, stacklevel=2
+            "several runs of one method, environment and seed, of different or unknown "
+            f"configurations (all counted): {'; '.join(combos)}",
+            ReportWarning,
+            stacklevel=2,
         )
     curve_frame = (
         pd.concat(curves, ignore_index=True)

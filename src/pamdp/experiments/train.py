@@ -902,12 +902,16 @@ def _stopped_summary(
         meta = read_checkpoint_meta(files) or {}
     except RunDirConflict:
         meta = {}
+    try:
+        rows = read_eval_rows(files.eval_csv)
+    except ValueError:  # a malformed eval.csv: the error says so
+        rows = []
     return summarize(
         cfg,
         status,
         int(meta.get("num_timesteps", 0)),
         float(meta.get("wall_time_s", 0.0)),
-        read_eval_rows(files.eval_csv),
+        rows,
         error=error,
     )
 
