@@ -121,17 +121,55 @@ def test_ray_launcher_on_a_local_ray_instance(tmp_path: Path) -> None:
     assert "2 runs, 2 trained, 0 skipped (finished before), 0 failed." in result.stdout
 
 
+@pytest.mark.parametrize("n_jobs", [1, 2])
 def test_a_job_refused_by_its_run_directory_leaves_it_alone_and_is_counted(
-    tmp_path: Path,
+    tmp_path: Path, n_jobs: int
 ) -> None:
-    """Two jobs forced into one directory: the second is refused, the first stays intact."""
+    """Two jobs forced into one directory: one trains, the other is refused (by the other
+    configuration, or with simultaneous jobs possibly by the lock) and changes nothing."""
     sweep_dir = tmp_path / "sweep"
-    shared = ["continuous=sac", "seed=0,1", "hydra.sweep.subdir=shared", "hydra.launcher.n_jobs=1"]
+    shared = ["continuous=sac", "seed=0,1", "hydra.sweep.subdir=shared",
+              f"hydra.launcher.n_jobs={n_jobs}"]
     result = pamdp_multirun(*shared, sweep_dir=sweep_dir)
     assert result.returncode == 1
     assert "2 runs, 1 trained, 0 skipped (finished before), 1 failed." in result.stdout
-    assert "seed: 0 there, 1 here" in result.stderr
+    refusals = ("there, ", "is in use by another pamdp train process")
+    assert any(r in result.stderr for r in refusals), result.stderr
     run_dir = sweep_dir / "shared"
-    assert json.loads((run_dir / "summary.json").read_text())["status"] == "finished"
-    assert "seed: 0" in (run_dir / ".hydra" / "config.yaml").read_text()
+    summary = json.loads((run_dir / "summary.json").read_text())
+    assert summary["status"] == "finished"
+    assert f"seed: {summary['seed']}" in (run_dir / ".hydra" / "config.yaml").read_text()
     assert not (run_dir / "error.txt").exists()
+
+
+def test_every_configuration_of_a_sweep_gets_its_own_directory(tmp_path: Path) -> None:
+    """Sweeping an SB3 keyword: each value its own run directory, its own error, and the
+    summary counts what happened (simultaneous jobs)."""
+    sweep_dir = tmp_path / "sweep"
+    result = subprocess.run(
+        [sys.executable, "-m", "pamdp.cli", "train", "-m", "env=bandit", "discrete=ppo",
+         "continuous=ppo", "total_timesteps=256", "eval_freq=128", "n_eval_episodes=3",
+         "torch_threads=1", "+discrete.kwargs.n_steps=64,-4", "hydra.launcher.n_jobs=2",
+         f"hydra.sweep.dir={sweep_dir}"],
+        cwd=tmp_path, capture_output=True, text=True, timeout=300, check=False,
+    )
+    assert result.returncode == 1
+    runs = summaries(sweep_dir)
+    good = "PamdpBandit-v0/hybrid-ppo-ppo/discrete.kwargs.n_steps=64/seed0"
+    bad = "PamdpBandit-v0/hybrid-ppo-ppo/discrete.kwargs.n_steps=-4/seed0"
+    assert set(runs) == {good, bad}
+    assert runs[good]["status"] == "finished"
+    assert runs[bad]["status"] == "failed" and "n_steps=-4" in runs[bad]["error"]
+    assert "2 runs, 1 trained, 0 skipped (finished before), 1 failed." in result.stdout
+
+
+def test_a_run_directory_is_held_by_one_process_at_a_time(tmp_path: Path) -> None:
+    from pamdp.experiments import train
+
+    with train._exclusive(tmp_path / "run"):
+        with pytest.raises(train.RunDirConflict, match="is in use by another pamdp train"):
+            with train._exclusive(tmp_path / "run"):
+                pass
+    with train._exclusive(tmp_path / "run"):  # released
+        pass
+    assert list((tmp_path / "run").iterdir()) == []

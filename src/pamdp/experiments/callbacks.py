@@ -1,8 +1,9 @@
 """Sweep bookkeeping: which runs a multirun launched, and the report at its end.
 
 Jobs of a sweep may run in other processes or on other machines (joblib, Slurm, Ray), so
-they report through files: :class:`SweepSummary` writes a fresh token into the sweep directory
-when the multirun starts, every job writes a marker ``.pamdp_jobs/<token>/<job number>.json``
+they report through files: :class:`SweepSummary` writes a fresh token, and the keys the sweep
+varies (which name the jobs' directories, :func:`variant_dir`), into the sweep directory when
+the multirun starts, every job writes a marker ``.pamdp_jobs/<token>/<job number>.json``
 with its run directory and outcome, and at the end the callback collects the markers of the
 token. Runs of earlier sweeps in the same directory are thereby told apart without relying on
 clocks, two jobs that share a run directory are both counted, and a job refused by its run
@@ -29,12 +30,55 @@ MARKER_DIR = ".pamdp_jobs"
 MAX_TABLE_ROWS = 50
 
 
+#: Keys already in the run directory's path (``<env id>/<algo label>/seed<seed>``) or in the
+#: sweep directory's (``name``), and keys that do not change a run's numbers.
+PATH_KEYS = frozenset(
+    {"env", "env.id", "algo", "algo.name", "algo.label", "discrete", "discrete.name",
+     "continuous", "continuous.name", "seed", "name", "experiment",
+     "device", "torch_threads", "verbose", "save_replay_buffer"}
+)  # fmt: skip
+
+
+def _sweep_file(sweep_dir: Path) -> dict[str, Any]:
+    try:
+        value = json.loads((sweep_dir / TOKEN_FILE).read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        return {}
+    return value if isinstance(value, dict) else {}
+
+
 def read_sweep_token(sweep_dir: Path) -> str | None:
     """The token of the multirun currently writing to ``sweep_dir``, if any."""
-    try:
-        return (sweep_dir / TOKEN_FILE).read_text(encoding="utf-8").strip() or None
-    except OSError:
-        return None
+    token = _sweep_file(sweep_dir).get("token")
+    return token if isinstance(token, str) else None
+
+
+def swept_keys(task_overrides: list[str], sweeper_params: Any) -> list[str]:
+    """The keys a multirun gives several values (on the command line or in
+    ``hydra.sweeper.params``), without ``+``/``++`` prefixes."""
+    from hydra.core.override_parser.overrides_parser import OverridesParser
+
+    given = list(task_overrides) + [f"{k}={v}" for k, v in (sweeper_params or {}).items()]
+    overrides = OverridesParser.create().parse_overrides(given)
+    return sorted({o.key_or_group for o in overrides if o.is_sweep_override()})
+
+
+def variant_dir(sweep_dir: str, job_overrides: list[str]) -> str:
+    """The part of a sweep job's directory that tells apart the configurations of the
+    sweep beyond environment, method and seed: ``key=value,...`` of the job's overrides of
+    the keys the sweep varies (other than :data:`PATH_KEYS`), followed by ``/``; empty when
+    it varies only those. The ``${pamdp_variant:}`` of ``hydra.sweep.subdir``."""
+    from hydra.core.override_parser.overrides_parser import OverridesParser
+
+    swept = set(_sweep_file(Path(sweep_dir)).get("swept", [])) - PATH_KEYS
+    if not swept:
+        return ""
+    parts = []
+    for override in OverridesParser.create().parse_overrides(list(job_overrides)):
+        if override.key_or_group in swept:
+            value = override.get_value_element_as_str().replace("/", "_")
+            parts.append(f"{override.key_or_group}={value}")
+    return ",".join(sorted(parts)) + "/" if parts else ""
 
 
 def write_job_marker(
@@ -72,7 +116,9 @@ class SweepSummary(Callback):
         sweep_dir = Path(config.hydra.sweep.dir)
         sweep_dir.mkdir(parents=True, exist_ok=True)
         self.token = uuid.uuid4().hex
-        atomic_write_text(sweep_dir / TOKEN_FILE, self.token + "\n")
+        swept = swept_keys(config.hydra.overrides.task, config.hydra.sweeper.get("params"))
+        sweep_file = {"token": self.token, "swept": swept}
+        atomic_write_text(sweep_dir / TOKEN_FILE, json.dumps(sweep_file) + "\n")
 
     def on_multirun_end(self, config: DictConfig, **kwargs: Any) -> None:
         from pamdp.experiments.train import FAILED_RUNS, read_json, results_table

@@ -31,8 +31,10 @@ agent, registered under the ``name`` of a YAML file in ``conf/algo/``.
 from __future__ import annotations
 
 import base64
+import contextlib
 import csv
 import dataclasses
+import fcntl
 import io
 import json
 import logging
@@ -44,7 +46,7 @@ import shutil
 import sys
 import time
 import traceback
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Callable, Iterator, Mapping, Sequence
 from pathlib import Path
 from typing import Any, Protocol
 
@@ -126,6 +128,11 @@ class TrainConfig:
 
 
 ConfigStore.instance().store(name="train_schema", node=TrainConfig)
+if not OmegaConf.has_resolver("pamdp_variant"):
+    OmegaConf.register_new_resolver(
+        "pamdp_variant",
+        lambda *, _root_: sweep.variant_dir(_root_.hydra.sweep.dir, _root_.hydra.overrides.task),
+    )
 
 
 class ConfigError(ValueError):
@@ -749,6 +756,37 @@ def train_run(
     cfg = apply_preset(cfg)
     check_config(cfg)
     files = RunFiles(Path(run_dir))
+    with _exclusive(files.root):
+        return _train_run(cfg, files, on_accept)
+
+
+@contextlib.contextmanager
+def _exclusive(directory: Path) -> Iterator[None]:
+    """Hold ``directory`` for this process (an advisory ``flock`` on the directory itself,
+    released when the process ends, however it ends; nothing is written into it).
+
+    :raises RunDirConflict: if another process holds it: two jobs of a sweep that share a run
+        directory, or a run started twice.
+    """
+    directory.mkdir(parents=True, exist_ok=True)
+    fd = os.open(directory, os.O_RDONLY)
+    try:
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            raise RunDirConflict(
+                f"{directory} is in use by another pamdp train process (a run started twice, "
+                "or two jobs of a sweep that share a run directory); wait for it to end, or "
+                "choose another output directory."
+            ) from None
+        yield
+    finally:
+        os.close(fd)
+
+
+def _train_run(
+    cfg: DictConfig, files: RunFiles, on_accept: Callable[[], None] | None
+) -> RunOutcome:
     config = _fingerprint(cfg)
     meta = read_checkpoint_meta(files)
     if meta is not None and meta["config"] != config:
@@ -782,7 +820,6 @@ def train_run(
     agent = algorithm.make(context)
     if on_accept is not None:
         on_accept()
-    files.root.mkdir(parents=True, exist_ok=True)
     atomic_write_text(files.config, OmegaConf.to_yaml(cfg))
     try:
         resumed_from = None
@@ -948,7 +985,7 @@ def run_task(cfg: DictConfig) -> dict[str, Any] | None:
         outcome = train_run(cfg, run_dir, on_accept=accept)
     except Exception as e:
         message = one_line(e)
-        if accepted or not files.holds_run():
+        if accepted or not (isinstance(e, RunDirConflict) or files.holds_run()):
             summary = _stopped_summary(cfg, files, "failed", message)
             if not accepted:
                 accept()

@@ -67,9 +67,13 @@ hydra:
   run:
     dir: runs/${name}/${env.id}/${algo.label}/seed${seed}
   sweep:
-    # Deterministic (no time stamp), so re-running a sweep finds and resumes its runs.
+    # Deterministic (no time stamp), so re-running a sweep finds and resumes its runs. Every
+    # configuration of a sweep has its own directory: ${pamdp_variant:} is `key=value,.../` of
+    # the other keys the sweep varies (`+discrete.kwargs.n_steps=256,512` ->
+    # .../hybrid-ppo-sac/discrete.kwargs.n_steps=256/seed0), empty when it varies only
+    # env, algo, discrete, continuous and seed.
     dir: multirun/${name}
-    subdir: ${env.id}/${algo.label}/seed${seed}
+    subdir: ${env.id}/${algo.label}/${pamdp_variant:}seed${seed}
   callbacks:
     sweep_summary:
       _target_: pamdp.experiments.callbacks.SweepSummary
