@@ -293,6 +293,68 @@ def test_a_killed_run_resumes_from_its_checkpoint(tmp_path: Path) -> None:
     steps = [int(r["timesteps"]) for r in rows]
     assert steps == sorted(set(steps)) and steps[-1] == 1500
     assert summary["wall_time_s"] >= stopped["wall_time_s"]
+    # The Monitor log holds the episodes of the steps the run kept, in time order: the bandit's
+    # 3-step episodes add up to the 1500 steps trained, less the two episodes cut by the resume.
+    episodes = monitor_rows(run_dir)
+    assert 1500 - 6 <= sum(int(e["l"]) for e in episodes) <= 1500
+    times = [float(e["t"]) for e in episodes]
+    assert times == sorted(times), "the time column goes backwards"
+
+
+def monitor_rows(run_dir: Path) -> list[dict[str, str]]:
+    with open(run_dir / "monitor" / "0.monitor.csv", newline="") as f:
+        assert f.readline().startswith("#{")
+        return list(csv.DictReader(f))
+
+
+def test_resuming_drops_the_episodes_of_the_discarded_steps_from_the_monitor_log(
+    tmp_path: Path,
+) -> None:
+    log = tmp_path / "0.monitor.csv"
+    episodes = "".join(f"1.0,3,{0.1 * i:.1f}\n" for i in range(1, 11))
+    log.write_text('#{"t_start": 0, "env_id": "x"}\nr,l,t\n' + episodes + "1.0,3,1.")
+    with open(log, "a") as appending:  # the resumed Monitor has it open already
+        train._truncate_monitor_logs(tmp_path, 10)
+        appending.write("2.0,3,1.2\n")
+    rows = log.read_text().splitlines()[2:]
+    assert rows == ["1.0,3,0.1", "1.0,3,0.2", "1.0,3,0.3", "2.0,3,1.2"]
+
+
+def test_ctrl_c_ends_with_one_line_and_an_interrupted_run_that_resumes(tmp_path: Path) -> None:
+    run_dir = tmp_path / "run"
+    args = [*TINY, "total_timesteps=1500", "eval_freq=250", f"hydra.run.dir={run_dir}"]
+    process = subprocess.Popen(
+        [sys.executable, "-m", "pamdp.cli", "train", *args],
+        cwd=tmp_path,
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    try:
+        deadline = time.monotonic() + 120
+        while time.monotonic() < deadline and process.poll() is None:
+            meta = train.read_json(run_dir / "checkpoint.json")
+            if meta is not None and meta["num_timesteps"] >= 250:
+                break
+            time.sleep(0.05)
+        else:
+            pytest.fail("no checkpoint after 250 steps")
+        os.kill(process.pid, signal.SIGINT)
+        _, stderr = process.communicate(timeout=60)
+    finally:
+        if process.poll() is None:
+            process.kill()
+    done = train.read_json(run_dir / "checkpoint.json")["num_timesteps"]
+    assert process.returncode == 130
+    lines = [line for line in stderr.splitlines() if line.strip()]
+    assert lines == [
+        f"pamdp train: interrupted at step {done}; run the same command to resume."
+    ], stderr
+    summary = train.read_json(run_dir / "summary.json")
+    assert summary["status"] == "interrupted" and summary["total_timesteps"] == done
+    result = pamdp_train(*args, cwd=tmp_path)
+    assert result.returncode == 0, result.stderr
+    assert train.read_json(run_dir / "summary.json")["status"] == "finished"
 
 
 @pytest.mark.parametrize(

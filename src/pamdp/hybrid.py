@@ -613,13 +613,30 @@ def _make_venv(
             path = None if monitor_dir is None else str(Path(monitor_dir) / str(rank))
             if path is not None:
                 Path(monitor_dir).mkdir(parents=True, exist_ok=True)
-            return Monitor(env, filename=path, override_existing=not append)
+            before = _monitor_time(Path(f"{path}.{Monitor.EXT}")) if append and path else 0.0
+            monitor = Monitor(env, filename=path, override_existing=not append)
+            monitor.t_start -= before  # an appended log's time column carries on
+            return monitor
 
         return build
 
     venv = (vec_env_cls or DummyVecEnv)([make(rank) for rank in range(n_envs)])
     venv.seed(seed)
     return venv
+
+
+def _monitor_time(path: Path) -> float:
+    """The time column ``t`` of the last episode in a ``Monitor`` CSV (0 if none)."""
+    try:
+        lines = path.read_text(encoding="utf-8").splitlines()
+    except OSError:
+        return 0.0
+    for line in reversed(lines[2:]):  # after the JSON header line and the column names
+        try:
+            return float(line.split(",")[2])
+        except (IndexError, ValueError):
+            continue
+    return 0.0
 
 
 def _progress_bar(total: int) -> Any:

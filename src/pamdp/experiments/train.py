@@ -17,7 +17,11 @@ A run directory holds
 Every file is replaced atomically (written aside, then renamed), so a killed run never leaves a
 half-written file. Running a configuration again in the same directory skips it if
 ``summary.json`` says ``finished``, and otherwise continues from the checkpoint: the agent, its
-step count and schedules, the random states and the evaluation log carry on. A resumed run is
+step count and schedules, the random states and the evaluation log carry on (the ``Monitor``
+CSVs are cut back to the episodes the checkpoint covers, and their time column carries on).
+Ctrl-C ends a run with ``status: interrupted`` and one line saying where it will resume; a
+damaged checkpoint, or a directory holding another configuration's run, is refused and left as
+it was. A resumed run is
 not bit-identical to an uninterrupted one: the environments restart their episodes from the
 seed, the turn that was in flight restarts, and on-policy rollouts or (without
 ``save_replay_buffer``) off-policy replay buffers collected before the checkpoint are lost; an
@@ -568,6 +572,30 @@ def _truncate_eval_log(path: Path, timesteps: int) -> None:
     atomic_write_text(path, buffer.getvalue())
 
 
+def _truncate_monitor_logs(directory: Path, steps_per_env: int) -> None:
+    """Drop the training episodes that ended after ``steps_per_env`` steps of their
+    environment copy (they belong to the steps the resumed run discards), so that the
+    ``Monitor`` CSVs add up to the steps the run trained.
+
+    The files are cut in place: the resumed run's ``Monitor`` has them open for appending.
+    """
+    for path in sorted(directory.glob("*.monitor.csv")):
+        data = path.read_bytes()
+        lines = data.splitlines(keepends=True)
+        keep = sum(len(line) for line in lines[:2])  # the JSON header and the column names
+        steps = 0
+        for line in lines[2:]:
+            try:
+                steps += int(line.decode("utf-8").split(",")[1])
+            except (IndexError, ValueError):
+                break  # a line cut by a kill: drop it and what follows
+            if steps > steps_per_env:
+                break
+            keep += len(line)
+        if keep < len(data):
+            os.truncate(path, keep)
+
+
 def versions() -> dict[str, str]:
     """Versions of Python and the libraries that determine a run's numbers."""
     return {
@@ -828,6 +856,7 @@ def _train_run(
             _set_rng_state(meta["rng"])
             _load_replay_buffers(agent, files)
             _truncate_eval_log(files.eval_csv, resumed_from)
+            _truncate_monitor_logs(files.monitor, resumed_from // cfg.n_envs)
         session = _Session(cfg, files, agent, config, float(meta["wall_time_s"]) if resume else 0.0)
         session.write_summary("running")
         log.info(
@@ -983,6 +1012,19 @@ def run_task(cfg: DictConfig) -> dict[str, Any] | None:
 
     try:
         outcome = train_run(cfg, run_dir, on_accept=accept)
+    except KeyboardInterrupt:
+        message = "interrupted before training started"
+        if accepted:
+            summary = _stopped_summary(cfg, files, "interrupted")
+            write_json(files.summary, summary)
+            message = (
+                f"interrupted at step {summary['total_timesteps']}; run the same command to "
+                "resume"
+            )
+        print(f"pamdp train: {message}" + (f" ({run_dir})" if multirun else "."), file=sys.stderr)
+        if multirun:
+            raise  # the launcher stops the sweep
+        raise SystemExit(130) from None
     except Exception as e:
         message = one_line(e)
         if accepted or not (isinstance(e, RunDirConflict) or files.holds_run()):
