@@ -363,6 +363,7 @@ def test_ctrl_c_ends_with_one_line_and_an_interrupted_run_that_resumes(tmp_path:
         ("total_timesteps=-5", "pamdp train: error: total_timesteps must be a positive integer"),
         ("+not_a_key=1", "pamdp train: error: Unknown key not_a_key"),
         ("+discrete.kwargs.not_an_arg=1", "unexpected keyword argument 'not_an_arg'"),
+        ("+discrete.kwargs.learning_rate=abc", "Invalid arguments for the discrete agent DQN"),
     ],
 )
 def test_bad_values_give_a_one_line_error(override: str, expected: str, tmp_path: Path) -> None:

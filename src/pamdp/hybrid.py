@@ -553,13 +553,13 @@ def _build_model(
     policy = kwargs.pop("policy", "MlpPolicy")
     try:
         return cls(policy, view, seed=seed, device=device, **kwargs)
-    except AssertionError as e:
+    except AssertionError as e:  # SB3 checks its arguments with assert
         if "only supports" in str(e) or "action space" in str(e).lower():
             raise TypeError(
                 f"{cls.__name__} cannot be the {role} agent: its view has the action space "
                 f"{view.action_space!r} ({e})"
             ) from e
-        raise
+        raise ValueError(f"Invalid arguments for the {role} agent {cls.__name__}: {e}") from e
     except TypeError as e:
         raise TypeError(f"Invalid arguments for the {role} agent {cls.__name__}: {e}") from e
 
