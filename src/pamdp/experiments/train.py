@@ -38,7 +38,6 @@ import base64
 import contextlib
 import csv
 import dataclasses
-import fcntl
 import io
 import json
 import logging
@@ -68,6 +67,11 @@ from pamdp import __version__
 from pamdp.evaluation import EVAL_COLUMNS, EvalLog, atomic_write_text
 from pamdp.experiments import callbacks as sweep
 from pamdp.hybrid import HybridPolicy
+
+try:
+    import fcntl
+except ImportError:  # Windows: run directories are not locked
+    fcntl = None
 
 log = logging.getLogger(__name__)
 
@@ -797,6 +801,9 @@ def _exclusive(directory: Path) -> Iterator[None]:
         directory, or a run started twice.
     """
     directory.mkdir(parents=True, exist_ok=True)
+    if fcntl is None:
+        yield
+        return
     fd = os.open(directory, os.O_RDONLY)
     try:
         try:
