@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import json
+import re
 import zipfile
 from typing import ClassVar
 
@@ -290,6 +292,9 @@ def test_a_non_pamdp_environment_is_refused():
         ("dqn", "dqn", TypeError, "DQN cannot be the continuous agent"),
         ("dqn", "nope", ValueError, "Unknown algorithm 'nope'"),
         (("dqn", {"not_a_kwarg": 1}), "sac", TypeError, "Invalid arguments for the discrete"),
+        (("ppo", {"n_steps": -5}), "sac", ValueError, "Invalid arguments for the discrete agent"),
+        ("dqn", ("sac", {"learning_rate": "abc"}), ValueError,
+         "Invalid arguments for the continuous agent SAC: The learning rate"),
         (("dqn", "kwargs"), "sac", TypeError, "must be \\(class or name, kwargs dict\\)"),
         (42, "sac", TypeError, "must be a Stable-Baselines3 algorithm class"),
     ],
@@ -312,6 +317,57 @@ def test_nan_parameters_from_the_continuous_agent_stop_training_with_a_clear_err
     agent.continuous_model.predict = lambda obs, **kw: (np.full((len(obs), 2), np.nan), None)
     with pytest.raises(ValueError, match="continuous partner produced non-finite"):
         agent.learn(100)
+
+
+def test_predict_refuses_nan_parameters_from_the_continuous_agent():
+    agent = pamdp.HybridPolicy(BANDIT, FAST["dqn"], FAST["sac"], seed=0)
+    agent.continuous_model.predict = lambda obs, **kw: (np.full((len(obs), 2), np.nan), None)
+    with pytest.raises(ValueError, match="the continuous agent produced non-finite parameters"):
+        agent.predict([0.1, -0.2, 0.0])
+
+
+@pytest.mark.parametrize(
+    ("observation", "message"),
+    [
+        ([0.1, np.nan, 0.0], "non-finite value (nan at entry 1)"),
+        ([[0.1, 0.2, 0.0], [0.0, np.inf, 0.0]], "non-finite value (inf at row 1, entry 1)"),
+        (np.zeros((0, 3)), "the batch of observations is empty"),
+        ([0.1, 0.2], "expected an observation of shape (3,) or a batch (n, 3), got shape (2,)"),
+        ("abc", "not an array of numbers"),
+    ],
+    ids=["nan", "inf-in-batch", "empty", "shape", "text"],
+)
+@pytest.mark.parametrize("loaded", [False, True], ids=["trained", "loaded"])
+def test_predict_refuses_bad_observations_clearly(observation, message, loaded, tmp_path):
+    agent = pamdp.HybridPolicy(BANDIT, FAST["dqn"], FAST["sac"], seed=0)
+    if loaded:
+        agent.save(tmp_path / "agent")
+        agent = pamdp.HybridPolicy.load(tmp_path / "agent")
+    with pytest.raises(ValueError, match=re.escape(message)):
+        agent.predict(observation)
+
+
+@pytest.mark.parametrize("budget", [1.5, 0, -3, True, "100", float("nan"), None])
+def test_learn_refuses_a_budget_that_is_not_a_positive_integer(budget):
+    agent = pamdp.HybridPolicy(BANDIT, FAST["dqn"], FAST["sac"], seed=0)
+    with pytest.raises(ValueError, match="total_timesteps must be a positive integer"):
+        agent.learn(budget)
+    assert agent.num_timesteps == 0
+
+
+@pytest.mark.parametrize(
+    ("cycle_steps", "turns"),
+    [(np.int64(100), (100, 100)), ((np.int64(20), 40), (20, 40)), ([32, 60.0], (32, 60))],
+)
+def test_cycle_steps_take_any_whole_numbers(cycle_steps, turns):
+    agent = pamdp.HybridPolicy(BANDIT, FAST["dqn"], FAST["sac"], cycle_steps=cycle_steps)
+    assert tuple(agent.cycle_steps.values()) == turns
+
+
+@pytest.mark.parametrize("cycle_steps", [1.5, "ab", True, (True, 10), (10,), (1, 2, 3), 0, {}])
+def test_bad_cycle_steps_are_refused_clearly(cycle_steps):
+    with pytest.raises(ValueError, match=r"cycle_steps must be a positive integer or a pair"):
+        pamdp.HybridPolicy(BANDIT, FAST["dqn"], FAST["sac"], cycle_steps=cycle_steps)
 
 
 @pytest.fixture
@@ -349,6 +405,69 @@ def test_corrupted_and_mismatched_checkpoints_are_refused(checkpoint, tmp_path):
     with pytest.raises(ValueError, match="was trained on actions"):
         pamdp.HybridPolicy.load(checkpoint, env="Platform-v0")
     assert checkpoint.exists(), "a failed load must not touch the checkpoint"
+
+
+def _rewrite(checkpoint, target, edit_meta=None, edit_blobs=None):
+    """A copy of ``checkpoint`` with ``hybrid.json`` and/or the inner archives edited."""
+    with zipfile.ZipFile(checkpoint) as src:
+        members = {name: src.read(name) for name in src.namelist()}
+    meta = json.loads(members["hybrid.json"])
+    if edit_meta is not None:
+        meta = edit_meta(meta)
+    members["hybrid.json"] = json.dumps(meta).encode()
+    if edit_blobs is not None:
+        edit_blobs(members)
+    with zipfile.ZipFile(target, "w") as dst:
+        for name, data in members.items():
+            dst.writestr(name, data)
+    return target
+
+
+def _without(meta, key):
+    del meta[key]
+    return meta
+
+
+def _swap(members):
+    members["discrete.zip"], members["continuous.zip"] = (
+        members["continuous.zip"], members["discrete.zip"]
+    )
+
+
+@pytest.mark.parametrize(
+    ("edit_meta", "edit_blobs", "message"),
+    [
+        (lambda m: _without(m, "include_action"), None, "the key 'include_action' is missing"),
+        (lambda m: [m], None, "must be a JSON object, got a list"),
+        (lambda m: {**m, "layout": []}, None, "'layout' must be a JSON object, got a list"),
+        (lambda m: {**m, "cycle_steps": "ab"}, None, "'cycle_steps' must be a list"),
+        (lambda m: {**m, "cycle_steps": [5]}, None, "cycle_steps must be two positive"),
+        (lambda m: {**m, "partner_epsilon": 2}, None, "partner_epsilon must be a probability"),
+        (lambda m: {**m, "discrete": {**m["discrete"], "class": "os:path"}}, None,
+         "'os:path', which is not an SB3 algorithm class"),
+        (lambda m: {**m, "discrete": {**m["discrete"], "class": ""}}, None, "is not available"),
+        (lambda m: {**m, "discrete": {**m["discrete"], "class": "nope.nope:DQN"}}, None,
+         "is not available"),
+        (lambda m: {**m, "layout": {**m["layout"], "low": m["layout"]["low"][:1]}}, None,
+         "need 2 bounds, it has 1 low"),
+        (None, lambda b: b.update({"continuous.zip": b["continuous.zip"][:-200]}),
+         "Cannot load the continuous agent"),
+        (lambda m: {**m, "discrete": m["continuous"], "continuous": m["discrete"]}, _swap,
+         "are the roles swapped"),
+    ],
+    ids=["missing-key", "list", "layout-list", "cycle-str", "cycle-short", "epsilon",
+         "not-a-class", "empty-class", "no-module", "short-bounds", "truncated-inner", "swapped"],
+)
+@pytest.mark.parametrize("env", [None, BANDIT], ids=["no-env", "env"])
+def test_hand_edited_or_damaged_checkpoints_give_a_value_error(
+    checkpoint, tmp_path, edit_meta, edit_blobs, message, env
+):
+    damaged = _rewrite(checkpoint, tmp_path / "damaged.zip", edit_meta, edit_blobs)
+    if env is not None and edit_blobs is _swap:
+        message = "Observation spaces do not match"  # SB3 checks the spaces against the env
+    with pytest.raises(ValueError, match=re.escape(message)) as info:
+        pamdp.HybridPolicy.load(damaged, env=env)
+    assert str(damaged) in str(info.value)
 
 
 def test_hundreds_of_turns_do_not_pile_up_callbacks():

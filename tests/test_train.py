@@ -7,11 +7,13 @@ import csv
 import dataclasses
 import json
 import os
+import shutil
 import signal
 import subprocess
 import sys
 import time
 from pathlib import Path
+from typing import Any
 
 import pytest
 from omegaconf import OmegaConf
@@ -29,6 +31,7 @@ SUMMARY_KEYS = {
     "preset",
     "status",
     "total_timesteps",
+    "requested_timesteps",
     "best_mean_return",
     "final_mean_return",
     "best_success_rate",
@@ -65,6 +68,14 @@ def pamdp_train(*args: str, cwd: Path, timeout: float = 180) -> subprocess.Compl
 def eval_rows(run_dir: Path) -> list[dict[str, str]]:
     with open(run_dir / "eval.csv", newline="") as f:
         return list(csv.DictReader(f))
+
+
+def snapshot(directory: Path) -> dict[str, bytes | None]:
+    """Every file (its bytes) and directory (``None``) under ``directory``."""
+    return {
+        str(p.relative_to(directory)): p.read_bytes() if p.is_file() else None
+        for p in sorted(directory.rglob("*"))
+    }
 
 
 def numbers(rows: list[dict[str, str]]) -> list[list[str]]:
@@ -129,6 +140,7 @@ def test_a_run_writes_every_artifact(tiny_run: tuple[Path, subprocess.CompletedP
         "preset": "tuned",
         "status": "finished",
         "total_timesteps": 300,
+        "requested_timesteps": 300,
         "best_mean_return": pytest.approx(max(returns)),
         "final_mean_return": pytest.approx(returns[-1]),
         "best_success_rate": None,
@@ -170,16 +182,69 @@ def test_a_finished_run_is_skipped(tiny_run: tuple[Path, subprocess.CompletedPro
     assert {p: p.stat().st_mtime_ns for p in before} == before
 
 
-def test_another_config_in_a_used_run_dir_is_refused(
-    tiny_run: tuple[Path, subprocess.CompletedProcess],
+@pytest.mark.parametrize(
+    ("override", "expected"),
+    [
+        ("total_timesteps=600", "another configuration (total_timesteps: 300 there, 600 here)"),
+        ("env=goal", "env.id: 'PamdpBandit-v0' there, 'Goal-v0' here"),
+        ("total_timesteps=-5", "total_timesteps must be a positive integer"),
+    ],
+)
+def test_a_refused_run_leaves_the_directory_byte_for_byte(
+    tiny_run: tuple[Path, subprocess.CompletedProcess], override: str, expected: str
 ) -> None:
     run_dir, _ = tiny_run
-    result = pamdp_train(
-        *TINY, "total_timesteps=600", f"hydra.run.dir={run_dir}", cwd=run_dir.parent
-    )
+    before = snapshot(run_dir)
+    result = pamdp_train(*TINY, override, f"hydra.run.dir={run_dir}", cwd=run_dir.parent)
     assert result.returncode == 1
-    assert "another configuration (total_timesteps: 300 there, 600 here)" in result.stderr
-    assert json.loads((run_dir / "summary.json").read_text())["status"] == "finished"
+    lines = [line for line in result.stderr.splitlines() if line.strip()]
+    assert len(lines) == 1 and expected in lines[0], result.stderr
+    assert snapshot(run_dir) == before, "the refused run changed the directory"
+
+
+@pytest.mark.parametrize(
+    ("damage", "expected"),
+    [
+        (lambda d: (d / "checkpoint.json").write_text('{"format": 1, "num_ti'),
+         "checkpoint.json is unreadable"),
+        (lambda d: (d / "checkpoint.json").write_text("[1, 2]"), "holds a JSON list"),
+        (lambda d: (d / "checkpoint.json").write_text('{"format": 1}'),
+         "has no valid 'num_timesteps'"),
+        (lambda d: (d / "checkpoint.zip").unlink(), "checkpoint.zip, which is missing"),
+        (lambda d: [(d / n).unlink() for n in ("checkpoint.json", "summary.json")],
+         "no readable summary.json or checkpoint.json"),
+    ],
+    ids=["truncated", "list", "incomplete", "no-zip", "no-meta-no-summary"],
+)
+def test_a_damaged_run_is_refused_not_restarted(
+    tiny_run: tuple[Path, subprocess.CompletedProcess],
+    tmp_path: Path,
+    damage: Any,
+    expected: str,
+) -> None:
+    """An interrupted run whose checkpoint cannot be resumed from keeps its results."""
+    run_dir = tmp_path / "run"
+    shutil.copytree(tiny_run[0], run_dir)
+    summary = json.loads((run_dir / "summary.json").read_text())
+    (run_dir / "summary.json").write_text(json.dumps({**summary, "status": "running"}))
+    damage(run_dir)
+    before = snapshot(run_dir)
+    result = pamdp_train(*TINY, f"hydra.run.dir={run_dir}", cwd=tmp_path)
+    assert result.returncode == 1
+    lines = [line for line in result.stderr.splitlines() if line.strip()]
+    assert len(lines) == 1, result.stderr
+    assert expected in lines[0] and f"delete {run_dir}" in lines[0]
+    assert snapshot(run_dir) == before
+
+
+def test_the_summary_tells_trained_from_requested_steps() -> None:
+    """PPO's turns are whole rollouts: 3000 requested steps can train 3072."""
+    cfg = OmegaConf.create(
+        {"algo": {"name": "hybrid"}, "env": {"id": "Platform-v0"}, "discrete": {"name": "ppo"},
+         "continuous": {"name": "ppo"}, "seed": 0, "preset": "tuned", "total_timesteps": 3000}
+    )
+    summary = train.summarize(cfg, "finished", 3072, 10.0, [])
+    assert summary["total_timesteps"] == 3072 and summary["requested_timesteps"] == 3000
 
 
 def test_a_killed_run_resumes_from_its_checkpoint(tmp_path: Path) -> None:
@@ -228,6 +293,68 @@ def test_a_killed_run_resumes_from_its_checkpoint(tmp_path: Path) -> None:
     steps = [int(r["timesteps"]) for r in rows]
     assert steps == sorted(set(steps)) and steps[-1] == 1500
     assert summary["wall_time_s"] >= stopped["wall_time_s"]
+    # The Monitor log holds the episodes of the steps the run kept, in time order: the bandit's
+    # 3-step episodes add up to the 1500 steps trained, less the two episodes cut by the resume.
+    episodes = monitor_rows(run_dir)
+    assert 1500 - 6 <= sum(int(e["l"]) for e in episodes) <= 1500
+    times = [float(e["t"]) for e in episodes]
+    assert times == sorted(times), "the time column goes backwards"
+
+
+def monitor_rows(run_dir: Path) -> list[dict[str, str]]:
+    with open(run_dir / "monitor" / "0.monitor.csv", newline="") as f:
+        assert f.readline().startswith("#{")
+        return list(csv.DictReader(f))
+
+
+def test_resuming_drops_the_episodes_of_the_discarded_steps_from_the_monitor_log(
+    tmp_path: Path,
+) -> None:
+    log = tmp_path / "0.monitor.csv"
+    episodes = "".join(f"1.0,3,{0.1 * i:.1f}\n" for i in range(1, 11))
+    log.write_text('#{"t_start": 0, "env_id": "x"}\nr,l,t\n' + episodes + "1.0,3,1.")
+    with open(log, "a") as appending:  # the resumed Monitor has it open already
+        train._truncate_monitor_logs(tmp_path, 10)
+        appending.write("2.0,3,1.2\n")
+    rows = log.read_text().splitlines()[2:]
+    assert rows == ["1.0,3,0.1", "1.0,3,0.2", "1.0,3,0.3", "2.0,3,1.2"]
+
+
+def test_ctrl_c_ends_with_one_line_and_an_interrupted_run_that_resumes(tmp_path: Path) -> None:
+    run_dir = tmp_path / "run"
+    args = [*TINY, "total_timesteps=1500", "eval_freq=250", f"hydra.run.dir={run_dir}"]
+    process = subprocess.Popen(
+        [sys.executable, "-m", "pamdp.cli", "train", *args],
+        cwd=tmp_path,
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    try:
+        deadline = time.monotonic() + 120
+        while time.monotonic() < deadline and process.poll() is None:
+            meta = train.read_json(run_dir / "checkpoint.json")
+            if meta is not None and meta["num_timesteps"] >= 250:
+                break
+            time.sleep(0.05)
+        else:
+            pytest.fail("no checkpoint after 250 steps")
+        os.kill(process.pid, signal.SIGINT)
+        _, stderr = process.communicate(timeout=60)
+    finally:
+        if process.poll() is None:
+            process.kill()
+    done = train.read_json(run_dir / "checkpoint.json")["num_timesteps"]
+    assert process.returncode == 130
+    lines = [line for line in stderr.splitlines() if line.strip()]
+    assert lines == [
+        f"pamdp train: interrupted at step {done}; run the same command to resume."
+    ], stderr
+    summary = train.read_json(run_dir / "summary.json")
+    assert summary["status"] == "interrupted" and summary["total_timesteps"] == done
+    result = pamdp_train(*args, cwd=tmp_path)
+    assert result.returncode == 0, result.stderr
+    assert train.read_json(run_dir / "summary.json")["status"] == "finished"
 
 
 @pytest.mark.parametrize(
@@ -236,6 +363,7 @@ def test_a_killed_run_resumes_from_its_checkpoint(tmp_path: Path) -> None:
         ("total_timesteps=-5", "pamdp train: error: total_timesteps must be a positive integer"),
         ("+not_a_key=1", "pamdp train: error: Unknown key not_a_key"),
         ("+discrete.kwargs.not_an_arg=1", "unexpected keyword argument 'not_an_arg'"),
+        ("+discrete.kwargs.learning_rate=abc", "Invalid arguments for the discrete agent DQN"),
     ],
 )
 def test_bad_values_give_a_one_line_error(override: str, expected: str, tmp_path: Path) -> None:

@@ -5,6 +5,7 @@ from __future__ import annotations
 import csv
 import io
 import math
+import numbers
 import os
 import time
 from collections.abc import Callable
@@ -55,6 +56,22 @@ class Evaluation:
         return float(np.mean(self.lengths))
 
 
+def positive_int(name: str, value: Any) -> int:
+    """``value`` as an ``int`` if it is a positive whole number (``100``, ``np.int64(100)``,
+    ``1e5``; not ``1.5``, ``True`` or ``"100"``).
+
+    :raises ValueError: naming ``name`` and the value otherwise.
+    """
+    if (
+        isinstance(value, numbers.Real)
+        and not isinstance(value, bool)
+        and float(value).is_integer()
+        and value >= 1
+    ):
+        return int(value)
+    raise ValueError(f"{name} must be a positive integer, got {value!r}.")
+
+
 def evaluate_pamdp_policy(
     act: Callable[[Any], Any], env: gym.Env, n_episodes: int, seed: int | None = None
 ) -> Evaluation:
@@ -94,20 +111,62 @@ def atomic_write_text(path: str | os.PathLike, text: str) -> None:
     os.replace(tmp, path)
 
 
+#: The columns every ``eval.csv`` must have; the others may be missing or empty (NaN).
+REQUIRED_EVAL_COLUMNS = ("timesteps", "mean_return")
+
+
+def read_eval_csv(path: str | os.PathLike) -> list[dict[str, float]]:
+    """The rows of an ``eval.csv``, every value a float (an empty cell is NaN).
+
+    :raises ValueError: naming the file and line of a malformed row (too few or too many
+        cells, a value that is not a number, a missing or non-finite ``timesteps`` or
+        ``mean_return``) or a header without the :data:`REQUIRED_EVAL_COLUMNS`.
+    """
+    with open(path, newline="", encoding="utf-8") as f:
+        lines = list(csv.reader(f))
+    if not lines:
+        return []
+    header = lines[0]
+    missing = [c for c in REQUIRED_EVAL_COLUMNS if c not in header]
+    if missing:
+        raise ValueError(f"{path}: the header lacks the column(s) {', '.join(missing)}.")
+    rows = []
+    for number, cells in enumerate(lines[1:], start=2):
+        if not cells:
+            continue  # a blank line
+        if len(cells) != len(header):
+            raise ValueError(
+                f"{path}, line {number}: {len(cells)} values for {len(header)} columns "
+                f"({','.join(cells)!r}; a truncated or hand-edited row)."
+            )
+        row = {}
+        for column, cell in zip(header, cells):
+            try:
+                row[column] = float(cell) if cell.strip() else math.nan
+            except ValueError:
+                raise ValueError(
+                    f"{path}, line {number}: {column}={cell!r} is not a number."
+                ) from None
+        for column in REQUIRED_EVAL_COLUMNS:
+            if not math.isfinite(row[column]):
+                cell = cells[header.index(column)]
+                raise ValueError(f"{path}, line {number}: {column} is {cell!r}, not a number.")
+        rows.append(row)
+    return rows
+
+
 class EvalLog:
     """The rows of ``eval.csv``, rewritten atomically after every evaluation.
 
     Opening an existing log keeps its rows (a resumed run appends to them).
 
     :param path: the CSV file.
+    :raises ValueError: if the existing file has a malformed row (:func:`read_eval_csv`).
     """
 
     def __init__(self, path: str | os.PathLike) -> None:
         self.path = Path(path)
-        self.rows: list[dict[str, float]] = []
-        if self.path.exists():
-            with open(self.path, newline="", encoding="utf-8") as f:
-                self.rows = [{k: float(v) for k, v in row.items()} for row in csv.DictReader(f)]
+        self.rows: list[dict[str, float]] = read_eval_csv(self.path) if self.path.exists() else []
 
     def append(self, timesteps: int, evaluation: Evaluation, wall_time_s: float) -> None:
         self.rows.append(
@@ -160,6 +219,36 @@ class PamdpAgent:
 
     def save(self, path: str | Path) -> None:
         raise NotImplementedError
+
+    def _observation_batch(self, observation: Any) -> tuple[np.ndarray, bool]:
+        """``observation`` as a float32 batch ``(n, obs_dim)``, and whether it was one state.
+
+        :raises ValueError: for a shape other than ``(obs_dim,)`` or ``(n, obs_dim)``, an empty
+            batch, or values that are NaN or infinite.
+        """
+        shape = tuple(self.observation_space.shape)
+        try:
+            obs = np.asarray(observation, np.float32)
+        except (TypeError, ValueError) as e:
+            raise ValueError(f"predict: the observation is not an array of numbers: {e}") from e
+        single = obs.ndim == 1
+        batch = obs[None] if single else obs
+        if batch.ndim != 2 or batch.shape[1:] != shape:
+            raise ValueError(
+                f"predict: expected an observation of shape {shape} or a batch (n, {shape[0]}),"
+                f" got shape {obs.shape}."
+            )
+        if len(batch) == 0:
+            raise ValueError(f"predict: the batch of observations is empty (shape {obs.shape}).")
+        bad = ~np.isfinite(batch)
+        if bad.any():
+            row, column = np.argwhere(bad)[0]
+            where = f"entry {column}" if single else f"row {row}, entry {column}"
+            raise ValueError(
+                f"predict: the observation has a non-finite value ({batch[row, column]} at "
+                f"{where})."
+            )
+        return batch, single
 
     def evaluate(
         self,

@@ -10,7 +10,7 @@ import math
 import os
 import sys
 import zipfile
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any, Literal
 
@@ -33,8 +33,16 @@ from pamdp.evaluation import (
     PamdpAgent,
     PeriodicEvaluation,
     make_env,
+    positive_int,
 )
-from pamdp.save_util import existing_zip_path, zip_path
+from pamdp.save_util import (
+    LAYOUT_SCHEMA,
+    check_meta,
+    existing_zip_path,
+    layout_from_meta,
+    layout_to_meta,
+    zip_path,
+)
 from pamdp.spaces import PamdpAction, ParameterLayout, check_pamdp_action_space
 from pamdp.wrappers.views import DiscreteView, ParameterView, make_views, with_action
 
@@ -47,6 +55,18 @@ _ROLES: tuple[Role, Role] = ("discrete", "continuous")
 #: Which partner explores while the other agent learns (see :class:`HybridPolicy`).
 PartnerExploration = Literal["discrete", "both", "none"]
 _PARTNER_EXPLORATION = ("discrete", "both", "none")
+#: What ``hybrid.json`` of a checkpoint holds (:func:`pamdp.save_util.check_meta`).
+_META_SCHEMA = {
+    "format": int,
+    "include_action": bool,
+    "partner_exploration": str,
+    "partner_epsilon": (float, str),
+    "cycle_steps": [int],
+    "layout": LAYOUT_SCHEMA,
+    "observation_shape": [int],
+    "discrete": {"name": str, "class": str},
+    "continuous": {"name": str, "class": str},
+}
 
 
 class HybridPolicy(PamdpAgent):
@@ -202,17 +222,21 @@ class HybridPolicy(PamdpAgent):
             self.models[role].set_logger(_make_logger(self.verbose, self.tensorboard_log, name))
 
     def _turn_lengths(self, cycle_steps: int | tuple[int, int] | None) -> dict[Role, int]:
-        if cycle_steps is None:
-            wanted = DEFAULT_TURN_STEPS
-        elif isinstance(cycle_steps, int):
-            wanted = (cycle_steps, cycle_steps)
-        else:
-            wanted = tuple(cycle_steps)
-        if len(wanted) != 2 or any(int(w) != w or w < 1 for w in wanted):
-            raise ValueError(
-                "cycle_steps must be a positive integer or a pair (discrete, continuous) of "
-                f"positive integers, got {cycle_steps!r}."
+        wanted = DEFAULT_TURN_STEPS
+        if cycle_steps is not None:
+            sequence = isinstance(cycle_steps, Sequence | np.ndarray) and not isinstance(
+                cycle_steps, str
             )
+            pair = list(cycle_steps) if sequence else [cycle_steps, cycle_steps]
+            try:
+                if len(pair) != 2:
+                    raise ValueError
+                wanted = tuple(positive_int("cycle_steps", steps) for steps in pair)
+            except ValueError:
+                raise ValueError(
+                    "cycle_steps must be a positive integer or a pair (discrete, continuous) of "
+                    f"positive integers, got {cycle_steps!r}."
+                ) from None
         turns = {}
         for role, steps in zip(_ROLES, wanted):
             rollout = self._rollout_size(role)
@@ -265,10 +289,9 @@ class HybridPolicy(PamdpAgent):
         :param progress_bar: show one progress bar over the whole call (needs tqdm).
         :return: ``self``.
         """
-        if total_timesteps < 1:
-            raise ValueError(f"total_timesteps must be positive, got {total_timesteps}.")
+        total_timesteps = positive_int("total_timesteps", total_timesteps)
         start = self.num_timesteps
-        end = start + int(total_timesteps)
+        end = start + total_timesteps
         per_cycle = sum(self.cycle_steps.values())
         for role, model in self.models.items():
             share = total_timesteps * self.cycle_steps[role] / per_cycle
@@ -332,10 +355,10 @@ class HybridPolicy(PamdpAgent):
         :param deterministic: act greedily (no exploration) with both agents.
         :return: ``((k, (p_0, ..., p_{K-1})), None)`` for one observation, or a list of such
             actions for a batch (the ``None`` mirrors SB3's recurrent state).
+        :raises ValueError: for an observation of the wrong shape, an empty batch, a NaN or
+            infinite observation, or non-finite parameters from the continuous agent.
         """
-        obs = np.asarray(observation, np.float32)
-        single = obs.ndim == 1
-        batch = obs[None] if single else obs
+        batch, single = self._observation_batch(observation)
         ks = np.asarray(self.models["discrete"].predict(batch, deterministic=deterministic)[0])
         ks = ks.reshape(len(batch)).astype(np.int64)
         parameter_obs = (
@@ -343,6 +366,8 @@ class HybridPolicy(PamdpAgent):
         )
         normalized = self.models["continuous"].predict(parameter_obs, deterministic=deterministic)
         env_params = self.layout.to_env(np.asarray(normalized[0]).reshape(len(batch), -1))
+        for k, p in zip(ks, env_params):
+            self.layout.check_finite(k, p, "the continuous agent")
         actions = [self.layout.action(k, p) for k, p in zip(ks, env_params)]
         return (actions[0] if single else actions), None
 
@@ -359,11 +384,7 @@ class HybridPolicy(PamdpAgent):
             "partner_epsilon": self.partner_epsilon,
             "reward_scale": self.reward_scale,
             "cycle_steps": [self.cycle_steps[r] for r in _ROLES],
-            "layout": {
-                "shapes": [list(s) for s in self.layout.shapes],
-                "low": self.layout.low.tolist(),
-                "high": self.layout.high.tolist(),
-            },
+            "layout": layout_to_meta(self.layout),
             "observation_shape": list(self.observation_space.shape),
         }
         for role in _ROLES:
@@ -402,20 +423,23 @@ class HybridPolicy(PamdpAgent):
             on an environment whose spaces differ from ``env``'s.
         """
         meta, blobs = _read_checkpoint(Path(path))
+        source = f"{path} (hybrid.json)"
         self = cls.__new__(cls)
         self.eval_history = []
-        self.include_action = bool(meta["include_action"])
-        self.partner_exploration = _check_partner_exploration(meta["partner_exploration"])
-        self.partner_epsilon = meta["partner_epsilon"]
-        self._partner_epsilon = _epsilon_schedule(self.partner_epsilon)
-        self.reward_scale = _check_reward_scale(meta.get("reward_scale", 1.0))
+        self.include_action = meta["include_action"]
+        try:
+            self.partner_exploration = _check_partner_exploration(meta["partner_exploration"])
+            self.partner_epsilon = meta["partner_epsilon"]
+            self._partner_epsilon = _epsilon_schedule(self.partner_epsilon)
+            self.reward_scale = _check_reward_scale(meta.get("reward_scale", 1.0))
+            if len(meta["cycle_steps"]) != 2 or min(meta["cycle_steps"]) < 1:
+                raise ValueError(f"cycle_steps must be two positive integers, got "
+                                 f"{meta['cycle_steps']}.")
+        except ValueError as e:
+            raise ValueError(f"{source} is not valid pamdp checkpoint metadata: {e}") from e
         self.seed, self.verbose, self.tensorboard_log = seed, verbose, tensorboard_log
-        saved = meta["layout"]
-        saved_layout = ParameterLayout(
-            tuple(tuple(s) for s in saved["shapes"]),
-            np.asarray(saved["low"], np.float64),
-            np.asarray(saved["high"], np.float64),
-        )
+        saved_layout = layout_from_meta(meta["layout"], source)
+        classes = {role: _import_class(meta[role]["class"], path) for role in _ROLES}
         if env is not None:
             self._connect_envs(
                 _make_venv(env, n_envs, vec_env_cls, seed, monitor_dir, append=True)
@@ -428,15 +452,17 @@ class HybridPolicy(PamdpAgent):
         self.models = {}
         self.algorithm_kwargs = {role: {} for role in _ROLES}
         for role in _ROLES:
-            algo_cls = _import_class(meta[role]["class"], path)
+            algo_cls = classes[role]
             try:
                 self.models[role] = algo_cls.load(
                     io.BytesIO(blobs[role]), env=self.views.get(role), device=device
                 )
-            except (ValueError, KeyError, zipfile.BadZipFile, RuntimeError) as e:
+            except Exception as e:  # a damaged archive fails in many ways inside SB3
                 raise ValueError(
-                    f"Cannot load the {role} agent ({algo_cls.__name__}) from {path}: {e}"
+                    f"Cannot load the {role} agent ({algo_cls.__name__}) from {path}: "
+                    f"{type(e).__name__}: {e}"
                 ) from e
+        _check_roles(path, meta, saved_layout, self.models)
         if env is not None:
             self.cycle_steps = self._turn_lengths(tuple(meta["cycle_steps"]))
             self._connect_models()
@@ -545,13 +571,13 @@ def _build_model(
     policy = kwargs.pop("policy", "MlpPolicy")
     try:
         return cls(policy, view, seed=seed, device=device, **kwargs)
-    except AssertionError as e:
+    except AssertionError as e:  # SB3 checks its arguments with assert
         if "only supports" in str(e) or "action space" in str(e).lower():
             raise TypeError(
                 f"{cls.__name__} cannot be the {role} agent: its view has the action space "
                 f"{view.action_space!r} ({e})"
             ) from e
-        raise
+        raise ValueError(f"Invalid arguments for the {role} agent {cls.__name__}: {e}") from e
     except TypeError as e:
         raise TypeError(f"Invalid arguments for the {role} agent {cls.__name__}: {e}") from e
 
@@ -605,13 +631,30 @@ def _make_venv(
             path = None if monitor_dir is None else str(Path(monitor_dir) / str(rank))
             if path is not None:
                 Path(monitor_dir).mkdir(parents=True, exist_ok=True)
-            return Monitor(env, filename=path, override_existing=not append)
+            before = _monitor_time(Path(f"{path}.{Monitor.EXT}")) if append and path else 0.0
+            monitor = Monitor(env, filename=path, override_existing=not append)
+            monitor.t_start -= before  # an appended log's time column carries on
+            return monitor
 
         return build
 
     venv = (vec_env_cls or DummyVecEnv)([make(rank) for rank in range(n_envs)])
     venv.seed(seed)
     return venv
+
+
+def _monitor_time(path: Path) -> float:
+    """The time column ``t`` of the last episode in a ``Monitor`` CSV (0 if none)."""
+    try:
+        lines = path.read_text(encoding="utf-8").splitlines()
+    except OSError:
+        return 0.0
+    for line in reversed(lines[2:]):  # after the JSON header line and the column names
+        try:
+            return float(line.split(",")[2])
+        except (IndexError, ValueError):
+            continue
+    return 0.0
 
 
 def _progress_bar(total: int) -> Any:
@@ -637,14 +680,16 @@ def _read_checkpoint(path: Path) -> tuple[dict[str, Any], dict[str, bytes]]:
                 )
             meta = json.loads(archive.read("hybrid.json"))
             blobs = {role: archive.read(f"{role}.zip") for role in _ROLES}
-    except (zipfile.BadZipFile, EOFError, json.JSONDecodeError, zipfile.LargeZipFile) as e:
+    except (
+        zipfile.BadZipFile, EOFError, ValueError, zipfile.LargeZipFile, OSError
+    ) as e:  # json.JSONDecodeError and UnicodeDecodeError are ValueErrors
         raise ValueError(f"{path} is corrupted or not a pamdp checkpoint: {e}") from e
-    if meta.get("format") != CHECKPOINT_FORMAT:
+    if isinstance(meta, dict) and meta.get("format") != CHECKPOINT_FORMAT:
         raise ValueError(
             f"{path} has checkpoint format {meta.get('format')!r}; this version of pamdp reads "
             f"format {CHECKPOINT_FORMAT}."
         )
-    return meta, blobs
+    return check_meta(meta, _META_SCHEMA, f"{path} (hybrid.json)"), blobs
 
 
 def _check_same_problem(
@@ -670,11 +715,46 @@ def _import_class(qualified: str, path: str | Path) -> type[BaseAlgorithm]:
     module, _, name = qualified.partition(":")
     try:
         cls = getattr(importlib.import_module(module), name)
-    except (ImportError, AttributeError) as e:
+    except (ImportError, AttributeError, ValueError) as e:
         raise ValueError(
-            f"{path} needs the algorithm {qualified}, which is not available: {e}"
+            f"{path} needs the algorithm {qualified!r}, which is not available: {e}"
         ) from e
+    if not (isinstance(cls, type) and issubclass(cls, BaseAlgorithm)):
+        raise ValueError(f"{path} names {qualified!r}, which is not an SB3 algorithm class.")
     return cls
+
+
+def _check_roles(
+    path: str | Path,
+    meta: dict[str, Any],
+    layout: ParameterLayout,
+    models: dict[Role, BaseAlgorithm],
+) -> None:
+    """Each loaded model acts and observes as its role's view needs (e.g. not swapped)."""
+    obs_dim = int(np.prod(meta["observation_shape"]))
+    extra = layout.n_actions if meta["include_action"] else 0
+    expected = {
+        "discrete": (gym.spaces.Discrete(layout.n_actions), (obs_dim,)),
+        "continuous": (
+            gym.spaces.Box(-1.0, 1.0, (layout.dim,), np.float32),
+            (obs_dim + extra,),
+        ),
+    }
+    for role, (action_space, obs_shape) in expected.items():
+        model = models[role]
+        acts = model.action_space
+        same_action = (
+            type(acts) is type(action_space)
+            and getattr(acts, "n", None) == getattr(action_space, "n", None)
+            and acts.shape == action_space.shape
+        )
+        if not same_action or tuple(model.observation_space.shape) != obs_shape:
+            raise ValueError(
+                f"{path}: the {role} agent ({type(model).__name__}) acts in {acts} on "
+                f"observations of shape {model.observation_space.shape}, but the {role} agent "
+                f"of this checkpoint's problem acts in {action_space} on observations of shape "
+                f"{obs_shape} (are the roles swapped?)."
+            )
 
 
 def _version() -> str:

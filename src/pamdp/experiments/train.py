@@ -17,7 +17,11 @@ A run directory holds
 Every file is replaced atomically (written aside, then renamed), so a killed run never leaves a
 half-written file. Running a configuration again in the same directory skips it if
 ``summary.json`` says ``finished``, and otherwise continues from the checkpoint: the agent, its
-step count and schedules, the random states and the evaluation log carry on. A resumed run is
+step count and schedules, the random states and the evaluation log carry on (the ``Monitor``
+CSVs are cut back to the episodes the checkpoint covers, and their time column carries on).
+Ctrl-C ends a run with ``status: interrupted`` and one line saying where it will resume; a
+damaged checkpoint, or a directory holding another configuration's run, is refused and left as
+it was. A resumed run is
 not bit-identical to an uninterrupted one: the environments restart their episodes from the
 seed, the turn that was in flight restarts, and on-policy rollouts or (without
 ``save_replay_buffer``) off-policy replay buffers collected before the checkpoint are lost; an
@@ -31,6 +35,7 @@ agent, registered under the ``name`` of a YAML file in ``conf/algo/``.
 from __future__ import annotations
 
 import base64
+import contextlib
 import csv
 import dataclasses
 import io
@@ -44,7 +49,7 @@ import shutil
 import sys
 import time
 import traceback
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Callable, Iterator, Mapping, Sequence
 from pathlib import Path
 from typing import Any, Protocol
 
@@ -62,6 +67,11 @@ from pamdp import __version__
 from pamdp.evaluation import EVAL_COLUMNS, EvalLog, atomic_write_text
 from pamdp.experiments import callbacks as sweep
 from pamdp.hybrid import HybridPolicy
+
+try:
+    import fcntl
+except ImportError:  # Windows: run directories are not locked
+    fcntl = None
 
 log = logging.getLogger(__name__)
 
@@ -127,6 +137,11 @@ class TrainConfig:
 
 
 ConfigStore.instance().store(name="train_schema", node=TrainConfig)
+if not OmegaConf.has_resolver("pamdp_variant"):
+    OmegaConf.register_new_resolver(
+        "pamdp_variant",
+        lambda *, _root_: sweep.variant_dir(_root_.hydra.sweep.dir, _root_.hydra.overrides.task),
+    )
 
 
 class ConfigError(ValueError):
@@ -134,7 +149,8 @@ class ConfigError(ValueError):
 
 
 class RunDirConflict(ValueError):
-    """The run directory holds a run of a different configuration."""
+    """The run directory holds what this run cannot continue from: a run of another
+    configuration, or a damaged checkpoint. The directory is left as it was."""
 
 
 # --- algorithms -----------------------------------------------------------------------------
@@ -446,8 +462,22 @@ class RunFiles:
     def error(self) -> Path:
         return self.root / "error.txt"
 
+    @property
+    def hydra(self) -> Path:
+        """Hydra's files: the configuration as given, Hydra's own and the overrides."""
+        return self.root / ".hydra"
+
     def replay_buffer(self, role: str) -> Path:
         return self.root / f"replay_{role}.pkl"
+
+    def results(self) -> list[Path]:
+        """The files of an earlier attempt that hold results."""
+        names = (self.eval_csv, self.checkpoint, self.best_model, self.final_model)
+        return [path for path in names if path.exists()]
+
+    def holds_run(self) -> bool:
+        """Whether an earlier attempt left a run here (not only Hydra's files)."""
+        return bool(self.results()) or self.summary.exists() or self.checkpoint_meta.exists()
 
     def clear(self) -> None:
         """Remove what an earlier, unresumable attempt left (never Hydra's files)."""
@@ -472,6 +502,48 @@ def read_json(path: Path) -> dict[str, Any] | None:
     except (OSError, ValueError):
         return None
     return value if isinstance(value, dict) else None
+
+
+#: What ``checkpoint.json`` holds besides ``format``.
+_CHECKPOINT_KEYS = {"num_timesteps": int, "wall_time_s": float, "rng": dict, "config": dict}
+
+
+def read_checkpoint_meta(files: RunFiles) -> dict[str, Any] | None:
+    """The run's ``checkpoint.json``, or ``None`` if there is none.
+
+    :raises RunDirConflict: if it is unreadable or incomplete, or ``checkpoint.zip`` is
+        missing: resuming is impossible, and starting over would discard the run's results.
+    """
+    path = files.checkpoint_meta
+    if not path.exists():
+        return None
+    try:
+        meta = json.loads(path.read_text(encoding="utf-8"))
+    except (OSError, ValueError) as e:
+        problem = f"is unreadable ({' '.join(str(e).split())})"
+    else:
+        problem = _checkpoint_meta_problem(meta)
+    if problem is None and not files.checkpoint.exists():
+        problem = f"vouches for {files.checkpoint.name}, which is missing"
+    if problem is not None:
+        raise RunDirConflict(
+            f"{path} {problem}, so the run in {files.root} cannot resume; delete {files.root} "
+            "to start it over (its results are lost), or choose another output directory."
+        )
+    return meta
+
+
+def _checkpoint_meta_problem(meta: Any) -> str | None:
+    if not isinstance(meta, dict):
+        return f"holds a JSON {type(meta).__name__}, not an object"
+    if meta.get("format") != CHECKPOINT_FORMAT:
+        return f"has format {meta.get('format')!r}, not {CHECKPOINT_FORMAT}"
+    for key, kind in _CHECKPOINT_KEYS.items():
+        value = meta.get(key)
+        valid = isinstance(value, int | float) if kind is float else isinstance(value, kind)
+        if key not in meta or isinstance(value, bool) or not valid:
+            return f"has no valid {key!r} (a {kind.__name__})"
+    return None
 
 
 def write_json(path: Path, value: Mapping[str, Any]) -> None:
@@ -509,6 +581,30 @@ def _truncate_eval_log(path: Path, timesteps: int) -> None:
     atomic_write_text(path, buffer.getvalue())
 
 
+def _truncate_monitor_logs(directory: Path, steps_per_env: int) -> None:
+    """Drop the training episodes that ended after ``steps_per_env`` steps of their
+    environment copy (they belong to the steps the resumed run discards), so that the
+    ``Monitor`` CSVs add up to the steps the run trained.
+
+    The files are cut in place: the resumed run's ``Monitor`` has them open for appending.
+    """
+    for path in sorted(directory.glob("*.monitor.csv")):
+        data = path.read_bytes()
+        lines = data.splitlines(keepends=True)
+        keep = sum(len(line) for line in lines[:2])  # the JSON header and the column names
+        steps = 0
+        for line in lines[2:]:
+            try:
+                steps += int(line.decode("utf-8").split(",")[1])
+            except (IndexError, ValueError):
+                break  # a line cut by a kill: drop it and what follows
+            if steps > steps_per_env:
+                break
+            keep += len(line)
+        if keep < len(data):
+            os.truncate(path, keep)
+
+
 def versions() -> dict[str, str]:
     """Versions of Python and the libraries that determine a run's numbers."""
     return {
@@ -531,6 +627,8 @@ def summarize(
 ) -> dict[str, Any]:
     """The ``summary.json`` of a run.
 
+    ``total_timesteps`` is the PAMDP steps trained, ``requested_timesteps`` the budget asked
+    for (turns are whole rollouts, so an on-policy agent may train up to one rollout more).
     ``best_*`` is the evaluation with the highest mean return (the earliest of ties), its
     success rate included; ``final_*`` the last evaluation. Unknown values are ``null``.
     """
@@ -546,6 +644,7 @@ def summarize(
         "preset": cfg.get("preset") if uses_pair else None,
         "status": status,
         "total_timesteps": int(timesteps),
+        "requested_timesteps": None if cfg.total_timesteps is None else int(cfg.total_timesteps),
         "best_mean_return": best.get("mean_return"),
         "final_mean_return": final.get("mean_return"),
         "best_success_rate": best.get("success_rate"),
@@ -674,21 +773,64 @@ class _Session:
         self.write_summary("running")
 
 
-def train_run(cfg: DictConfig, run_dir: str | Path) -> RunOutcome:
+def train_run(
+    cfg: DictConfig, run_dir: str | Path, on_accept: Callable[[], None] | None = None
+) -> RunOutcome:
     """Train the run described by ``cfg`` in ``run_dir``, resuming or skipping as needed.
 
+    Nothing is written to ``run_dir`` before the run is *accepted*: its configuration is
+    valid, the directory is new, holds a finished run (skipped) or one of this configuration
+    to resume, and the agent is built. A refused run leaves the directory as it was.
+
+    :param on_accept: called once the run is accepted, before anything is written (``pamdp
+        train`` writes Hydra's files then).
     :raises ConfigError: for an invalid value.
-    :raises RunDirConflict: if ``run_dir`` holds a run of another configuration.
+    :raises RunDirConflict: if ``run_dir`` holds a run of another configuration, or a run
+        that cannot resume (a damaged ``checkpoint.json``, a missing ``checkpoint.zip``).
     :raises Exception: whatever building or training the agent raises (e.g. ``TypeError`` for
         an SB3 keyword argument that does not exist).
     """
     cfg = apply_preset(cfg)
     check_config(cfg)
     files = RunFiles(Path(run_dir))
+    with _exclusive(files.root):
+        return _train_run(cfg, files, on_accept)
+
+
+@contextlib.contextmanager
+def _exclusive(directory: Path) -> Iterator[None]:
+    """Hold ``directory`` for this process (an advisory ``flock`` on the directory itself,
+    released when the process ends, however it ends; nothing is written into it).
+
+    :raises RunDirConflict: if another process holds it: two jobs of a sweep that share a run
+        directory, or a run started twice.
+    """
+    directory.mkdir(parents=True, exist_ok=True)
+    if fcntl is None:
+        yield
+        return
+    fd = os.open(directory, os.O_RDONLY)
+    try:
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            raise RunDirConflict(
+                f"{directory} is in use by another pamdp train process (a run started twice, "
+                "or two jobs of a sweep that share a run directory); wait for it to end, or "
+                "choose another output directory."
+            ) from None
+        yield
+    finally:
+        os.close(fd)
+
+
+def _train_run(
+    cfg: DictConfig, files: RunFiles, on_accept: Callable[[], None] | None
+) -> RunOutcome:
     config = _fingerprint(cfg)
-    meta = read_json(files.checkpoint_meta)
-    if meta is not None and meta.get("config") != config:
-        changes = _differences(meta.get("config") or {}, config)
+    meta = read_checkpoint_meta(files)
+    if meta is not None and meta["config"] != config:
+        changes = _differences(meta["config"], config)
         raise RunDirConflict(
             f"{files.root} holds a run of another configuration ({'; '.join(changes[:3])}); "
             "choose another output directory (hydra.run.dir=... or name=...) or delete it."
@@ -696,14 +838,18 @@ def train_run(cfg: DictConfig, run_dir: str | Path) -> RunOutcome:
     previous = read_json(files.summary)
     if previous is not None and previous.get("status") == "finished":
         return RunOutcome("skipped", previous)
-    resume = meta is not None and files.checkpoint.exists()
-    if not resume and (previous is not None or meta is not None):
-        files.clear()
-
+    resume = meta is not None
+    if not resume and previous is None and files.results():
+        raise RunDirConflict(
+            f"{files.root} holds results ({', '.join(p.name for p in files.results())}) but "
+            f"no readable {files.summary.name} or {files.checkpoint_meta.name}, so it cannot "
+            f"resume; delete {files.root} to start over, or choose another output directory."
+        )
     algorithm = get_algorithm(cfg.algo.name)
     env = make_env_factory(cfg)
     torch.set_num_threads(cfg.torch_threads)
-    files.root.mkdir(parents=True, exist_ok=True)
+    if not resume and files.holds_run():
+        files.clear()  # an earlier attempt that never reached a checkpoint
     context = AgentContext(
         cfg,
         env,
@@ -712,6 +858,8 @@ def train_run(cfg: DictConfig, run_dir: str | Path) -> RunOutcome:
         monitor_dir=str(files.monitor),
     )
     agent = algorithm.make(context)
+    if on_accept is not None:
+        on_accept()
     atomic_write_text(files.config, OmegaConf.to_yaml(cfg))
     try:
         resumed_from = None
@@ -720,6 +868,7 @@ def train_run(cfg: DictConfig, run_dir: str | Path) -> RunOutcome:
             _set_rng_state(meta["rng"])
             _load_replay_buffers(agent, files)
             _truncate_eval_log(files.eval_csv, resumed_from)
+            _truncate_monitor_logs(files.monitor, resumed_from // cfg.n_envs)
         session = _Session(cfg, files, agent, config, float(meta["wall_time_s"]) if resume else 0.0)
         session.write_summary("running")
         log.info(
@@ -743,6 +892,13 @@ def train_run(cfg: DictConfig, run_dir: str | Path) -> RunOutcome:
                 callback=session.on_evaluation,
             )
         agent.save(files.final_model)
+        if agent.num_timesteps != cfg.total_timesteps:
+            log.info(
+                "trained %d PAMDP steps for total_timesteps=%d: turns are whole rollouts "
+                "(summary.json: total_timesteps, requested_timesteps)",
+                agent.num_timesteps,
+                cfg.total_timesteps,
+            )
         return RunOutcome("finished", session.write_summary("finished"), resumed_from)
     finally:
         close = getattr(agent, "close", None)
@@ -816,49 +972,91 @@ def one_line(error: BaseException) -> str:
     return f"{type(error).__name__}: {message}" if message else type(error).__name__
 
 
-def _failed_summary(cfg: DictConfig, files: RunFiles, error: str) -> dict[str, Any]:
-    meta = read_json(files.checkpoint_meta) or {}
+def _stopped_summary(
+    cfg: DictConfig, files: RunFiles, status: str, error: str | None = None
+) -> dict[str, Any]:
+    """The summary of a run that stopped before its end: as far as its checkpoint goes."""
+    try:
+        meta = read_checkpoint_meta(files) or {}
+    except RunDirConflict:
+        meta = {}
+    try:
+        rows = read_eval_rows(files.eval_csv)
+    except ValueError:  # a malformed eval.csv: the error says so
+        rows = []
     return summarize(
         cfg,
-        "failed",
+        status,
         int(meta.get("num_timesteps", 0)),
         float(meta.get("wall_time_s", 0.0)),
-        read_eval_rows(files.eval_csv),
+        rows,
         error=error,
     )
+
+
+def _write_hydra_files(cfg: DictConfig, files: RunFiles) -> None:
+    """What Hydra would write to ``.hydra/`` (``hydra.output_subdir`` is ``null`` in
+    ``conf/train.yaml``, so that a refused run does not overwrite another run's)."""
+    files.hydra.mkdir(parents=True, exist_ok=True)
+    atomic_write_text(files.hydra / "config.yaml", OmegaConf.to_yaml(cfg))
+    atomic_write_text(files.hydra / "hydra.yaml", OmegaConf.to_yaml(HydraConfig.instance().cfg))
+    overrides = HydraConfig.get().overrides.task
+    atomic_write_text(files.hydra / "overrides.yaml", OmegaConf.to_yaml(overrides))
 
 
 def run_task(cfg: DictConfig) -> dict[str, Any] | None:
     """Hydra's task function: one run, which never raises (a failure is recorded in the run's
     ``summary.json``, the sweep's job marker and :data:`FAILED_RUNS`) so that one failing job of
-    a sweep does not stop the others."""
+    a sweep does not stop the others. A run refused because its directory holds another run
+    (:func:`train_run`) is recorded only in the sweep's marker and :data:`FAILED_RUNS`."""
     hydra_cfg = HydraConfig.get()
     multirun = hydra_cfg.mode == RunMode.MULTIRUN
     run_dir = Path(hydra_cfg.runtime.output_dir)
     files = RunFiles(run_dir)
-    token = sweep.read_sweep_token(Path(hydra_cfg.sweep.dir)) if multirun else None
+    sweep_dir = Path(hydra_cfg.sweep.dir)
+    token = sweep.read_sweep_token(sweep_dir) if multirun else None
+    accepted = False
+
+    def accept() -> None:
+        nonlocal accepted
+        accepted = True
+        _write_hydra_files(cfg, files)
+
     try:
-        outcome = train_run(cfg, run_dir)
+        outcome = train_run(cfg, run_dir, on_accept=accept)
+    except KeyboardInterrupt:
+        message = "interrupted before training started"
+        if accepted:
+            summary = _stopped_summary(cfg, files, "interrupted")
+            write_json(files.summary, summary)
+            message = (
+                f"interrupted at step {summary['total_timesteps']}; run the same command to "
+                "resume"
+            )
+        print(f"pamdp train: {message}" + (f" ({run_dir})" if multirun else "."), file=sys.stderr)
+        if multirun:
+            raise  # the launcher stops the sweep
+        raise SystemExit(130) from None
     except Exception as e:
         message = one_line(e)
-        previous = read_json(files.summary)
-        # Another configuration's error must not overwrite the run that lives here.
-        if isinstance(e, RunDirConflict) or (previous or {}).get("status") == "finished":
-            summary = previous
-        else:
-            summary = _failed_summary(cfg, files, message)
-            files.root.mkdir(parents=True, exist_ok=True)
+        if accepted or not (isinstance(e, RunDirConflict) or files.holds_run()):
+            summary = _stopped_summary(cfg, files, "failed", message)
+            if not accepted:
+                accept()
             atomic_write_text(files.error, traceback.format_exc())
             write_json(files.summary, summary)
+        else:  # refused: the directory belongs to another run, leave it as it is
+            summary = None
         if multirun:  # SweepSummary reports the failures at the end of the sweep
-            sweep.write_job_marker(run_dir, token, "failed", message)
-            log.error("failed: %s (%s)", run_dir, message)
+            sweep.write_job_marker(sweep_dir, token, hydra_cfg.job.num, run_dir, "failed", message)
         else:
             FAILED_RUNS.append(f"{run_dir}: {message}")
-            print(f"pamdp train: error: {message}", file=sys.stderr)
+        # Not logged: the job's log file may be the refused run's.
+        print(f"pamdp train: error: {message}" + (f" ({run_dir})" if multirun else ""),
+              file=sys.stderr)
         return summary
     if multirun:
-        sweep.write_job_marker(run_dir, token, outcome.status, None)
+        sweep.write_job_marker(sweep_dir, token, hydra_cfg.job.num, run_dir, outcome.status, None)
     if outcome.status == "skipped":
         log.info("skipped %s: it has finished already (summary.json)", run_dir)
     elif outcome.resumed_from is not None:
