@@ -149,6 +149,16 @@ def test_study_in_journal_file_resumes_and_writes_a_trainable_preset(tmp_path: P
     assert len(csv) == 4 and "params_discrete.learning_rate" in csv[0]
 
 
+def test_a_reward_scale_is_part_of_the_study_and_of_its_preset(tmp_path: Path) -> None:
+    study = T.tune(ENV, "ppo-ppo", n_trials=1, reward_scale=0.5, **FAST)
+    assert study.user_attrs["settings"]["reward_scale"] == 0.5
+    T.write_report(study, tmp_path)
+    entry = yaml.safe_load((tmp_path / "best.yaml").read_text())["ppo-ppo"]
+    assert entry["hybrid"]["reward_scale"] == 0.5
+    with pytest.raises(ValueError, match="reward_scale must be a positive number"):
+        T.tune(ENV, "ppo-ppo", n_trials=1, reward_scale=0.0, **FAST)
+
+
 def test_report_of_a_study_without_enough_trials(tmp_path: Path) -> None:
     study = T.tune(ENV, "ppo-ppo", n_trials=1, **FAST)  # in memory
     written = T.write_report(study, tmp_path)

@@ -74,7 +74,8 @@ METRICS = ("auto", "success_rate", "mean_return")
 PRUNERS = ("median", "none")
 #: Study settings that must not change when a study is resumed: they define the objective.
 _STUDY_KEYS = (
-    "env_id", "env_wrapper", "pair", "budget", "n_seeds", "metric", "eval_freq", "n_eval_episodes"
+    "env_id", "env_wrapper", "reward_scale", "pair", "budget", "n_seeds", "metric", "eval_freq",
+    "n_eval_episodes",
 )
 _WORKER_ATTR = "pamdp:worker"
 _HEARTBEAT_ATTR = "pamdp:heartbeat"
@@ -319,6 +320,7 @@ class _Settings:
 
     env_id: str
     env_wrapper: str | None
+    reward_scale: float
     pair: str
     budget: int
     n_trials: int
@@ -778,6 +780,7 @@ class _Objective:
             (self.continuous, hyper["continuous"]),
             seed=seed,
             device=s.device,
+            reward_scale=s.reward_scale,
             **hyper["hybrid"],
         )
         pruned: list[tuple[int, float]] = []
@@ -895,6 +898,7 @@ def tune(
     max_retry: int | None = 2,
     device: str = "auto",
     env_wrapper: str | None = None,
+    reward_scale: float = 1.0,
 ) -> optuna.Study:
     """Tune the hyperparameters of the pair ``pair`` on ``env_id``.
 
@@ -902,6 +906,8 @@ def tune(
     :param env_wrapper: ``"module:Class"`` of a wrapper for every environment (e.g. Goal's
         17 features, ``pamdp.wrappers.goal_features:GoalObservationWrapper``); it is written
         into the preset.
+    :param reward_scale: the :class:`pamdp.HybridPolicy` ``reward_scale`` of every trial (Goal's
+        presets learn from reward / 50: ``0.02``); written into the preset.
     :param pair: ``"DISCRETE-CONTINUOUS"`` algorithm names, e.g. ``"ppo-sac"``.
     :param budget: PAMDP training steps per trial and seed.
     :param n_trials: trials of the whole study (a resumed study counts its earlier trials);
@@ -933,6 +939,7 @@ def tune(
         env_id,
         pair,
         env_wrapper=env_wrapper,
+        reward_scale=reward_scale,
         budget=budget,
         n_trials=n_trials,
         n_seeds=n_seeds,
@@ -1023,9 +1030,11 @@ def _make_settings(env_id: str, pair: str, **kw: Any) -> _Settings:
     wrapper = kw.get("env_wrapper")
     if wrapper is not None:
         import_object(wrapper)  # a clear ValueError now rather than one in every trial
+    _check_positive("reward_scale", kw.get("reward_scale", 1.0), float)
     return _Settings(
         env_id=env_id,
         env_wrapper=wrapper,
+        reward_scale=float(kw.get("reward_scale", 1.0)),
         pair=pair.lower(),
         budget=int(kw["budget"]),
         n_trials=int(kw["n_trials"]),
@@ -1078,6 +1087,8 @@ def preset_yaml(study: optuna.Study, trial: FrozenTrial | None = None) -> str:
     if settings.get("env_wrapper"):
         entry["env_wrapper"] = settings["env_wrapper"]
     entry.update(hyper)
+    if settings.get("reward_scale", 1.0) != 1.0:
+        entry["hybrid"] = {**entry.get("hybrid", {}), "reward_scale": settings["reward_scale"]}
     header = (
         f"# Tuned by `pamdp tune` ({study.study_name}, trial {trial.number}, "
         f"objective={trial.value:.6g}, budget {settings['budget']}, "
@@ -1248,7 +1259,13 @@ def _parser() -> argparse.ArgumentParser:
         "--env-wrapper",
         default=None,
         help="module:Class of a wrapper for every environment, e.g. "
-        "pamdp.wrappers.goal_features:GoalObservationWrapper",
+        "pamdp.wrappers.goal_features:scaled_goal_features",
+    )
+    add(
+        "--reward-scale",
+        type=float,
+        default=1.0,
+        help="factor on the rewards the agents learn from (Goal's presets: 0.02)",
     )
     add(
         "--budget",
@@ -1378,6 +1395,7 @@ def main(argv: Sequence[str] | None = None) -> int:
                         max_retry=args.max_retry,
                         device=args.device,
                         env_wrapper=args.env_wrapper,
+                        reward_scale=args.reward_scale,
                     )
             except WorkerError as e:
                 print(f"pamdp tune: error: {e}", file=sys.stderr)
