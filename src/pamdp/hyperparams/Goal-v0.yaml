@@ -32,6 +32,8 @@ dqn-sac:
     ent_coef: auto_0.1
     policy_kwargs:
       net_arch: [256]
+# ppo-sac: one exploratory seed (the same settings), stopped at 130,000 steps: P(goal) 0.31 in
+# its periodic evaluation, rising slowly.
 ppo-sac:
   n_timesteps: 150000
   discrete:
@@ -40,6 +42,8 @@ ppo-sac:
     batch_size: 64
     ent_coef: 0.01
   continuous: *sac
+# ppo-ppo: with the scaled features and rewards, one exploratory seed stayed at -6.2 (always
+# shooting from the start) until it was stopped at 80,000 steps; unscaled, 0.028 after 400,000.
 ppo-ppo:
   n_timesteps: 400000
   discrete:
