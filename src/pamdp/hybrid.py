@@ -5,11 +5,9 @@ from __future__ import annotations
 
 import importlib
 import io
-import json
 import math
 import os
 import sys
-import zipfile
 from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any, Literal
@@ -26,22 +24,24 @@ from stable_baselines3.common.utils import get_latest_run_id
 from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecEnv
 
 from pamdp.algorithms import AlgorithmSpec, Role, algorithm_name, is_on_policy, resolve_algorithm
-from pamdp.evaluation import (
+from pamdp.base import (
     EnvSpec,
-    Evaluation,
     EvaluationCallback,
     PamdpAgent,
-    PeriodicEvaluation,
     make_env,
+    make_progress_bar,
     positive_int,
 )
+from pamdp.evaluation import Evaluation, PeriodicEvaluation
 from pamdp.save_util import (
     LAYOUT_SCHEMA,
-    check_meta,
-    existing_zip_path,
+    CheckpointFormat,
+    check_same_problem,
+    import_class,
     layout_from_meta,
     layout_to_meta,
-    zip_path,
+    load_from_zip_file,
+    save_to_zip_file,
 )
 from pamdp.spaces import PamdpAction, ParameterLayout, check_pamdp_action_space
 from pamdp.wrappers.views import DiscreteView, ParameterView, make_views, with_action
@@ -50,7 +50,6 @@ from pamdp.wrappers.views import DiscreteView, ParameterView, make_views, with_a
 #: whole rollouts. The continuous agent gets two thirds of the budget: learning parameters for
 #: every action the discrete agent tries is the slower half of the problem.
 DEFAULT_TURN_STEPS = (1000, 2000)
-CHECKPOINT_FORMAT = 2
 _ROLES: tuple[Role, Role] = ("discrete", "continuous")
 #: Which partner explores while the other agent learns (see :class:`HybridPolicy`).
 PartnerExploration = Literal["discrete", "both", "none"]
@@ -67,6 +66,10 @@ _META_SCHEMA = {
     "discrete": {"name": str, "class": str},
     "continuous": {"name": str, "class": str},
 }
+#: A checkpoint: ``hybrid.json`` and each agent's own SB3 archive.
+CHECKPOINT = CheckpointFormat(
+    "HybridPolicy", "hybrid.json", tuple(f"{role}.zip" for role in _ROLES), 2, _META_SCHEMA
+)
 
 
 class HybridPolicy(PamdpAgent):
@@ -307,7 +310,7 @@ class HybridPolicy(PamdpAgent):
                 callback,
                 record=self._log_evaluation,
             )
-        bar = _progress_bar(total_timesteps) if progress_bar else None
+        bar = make_progress_bar(total_timesteps) if progress_bar else None
         callbacks = {role: _TurnCallback(self, evaluator, bar) for role in _ROLES}
         try:
             if evaluator is not None:
@@ -374,10 +377,7 @@ class HybridPolicy(PamdpAgent):
     # --- persistence ----------------------------------------------------------------------
     def save(self, path: str | Path) -> None:
         """Save both agents and the pairing to one zip file (written atomically)."""
-        path = zip_path(path)
         meta = {
-            "format": CHECKPOINT_FORMAT,
-            "pamdp_version": _version(),
             "sb3_version": stable_baselines3.__version__,
             "include_action": self.include_action,
             "partner_exploration": self.partner_exploration,
@@ -387,18 +387,14 @@ class HybridPolicy(PamdpAgent):
             "layout": layout_to_meta(self.layout),
             "observation_shape": list(self.observation_space.shape),
         }
+        blobs = {}
         for role in _ROLES:
             cls = type(self.models[role])
             meta[role] = {"name": algorithm_name(cls), "class": f"{cls.__module__}:{cls.__name__}"}
-        tmp = path.with_name(f".{path.name}.tmp")
-        path.parent.mkdir(parents=True, exist_ok=True)
-        with zipfile.ZipFile(tmp, "w", zipfile.ZIP_DEFLATED) as archive:
-            archive.writestr("hybrid.json", json.dumps(meta, indent=2))
-            for role in _ROLES:
-                buffer = io.BytesIO()
-                self.models[role].save(buffer, exclude=["_update_current_progress_remaining"])
-                archive.writestr(f"{role}.zip", buffer.getvalue())
-        tmp.replace(path)
+            buffer = io.BytesIO()
+            self.models[role].save(buffer, exclude=["_update_current_progress_remaining"])
+            blobs[f"{role}.zip"] = buffer.getvalue()
+        save_to_zip_file(path, CHECKPOINT, meta, blobs)
 
     @classmethod
     def load(
@@ -422,7 +418,7 @@ class HybridPolicy(PamdpAgent):
         :raises ValueError: if the file is not a pamdp checkpoint, is corrupted, or was trained
             on an environment whose spaces differ from ``env``'s.
         """
-        meta, blobs = _read_checkpoint(Path(path))
+        meta, blobs = load_from_zip_file(path, CHECKPOINT)
         source = f"{path} (hybrid.json)"
         self = cls.__new__(cls)
         self.eval_history = []
@@ -439,12 +435,21 @@ class HybridPolicy(PamdpAgent):
             raise ValueError(f"{source} is not valid pamdp checkpoint metadata: {e}") from e
         self.seed, self.verbose, self.tensorboard_log = seed, verbose, tensorboard_log
         saved_layout = layout_from_meta(meta["layout"], source)
-        classes = {role: _import_class(meta[role]["class"], path) for role in _ROLES}
+        classes = {
+            role: import_class(meta[role]["class"], path, BaseAlgorithm, "an SB3 algorithm class")
+            for role in _ROLES
+        }
         if env is not None:
             self._connect_envs(
                 _make_venv(env, n_envs, vec_env_cls, seed, monitor_dir, append=True)
             )
-            _check_same_problem(path, meta, saved_layout, self.layout, self.observation_space)
+            check_same_problem(
+                path,
+                saved_layout,
+                self.layout,
+                meta["observation_shape"],
+                self.observation_space.shape,
+            )
         else:
             self.layout = saved_layout
             self.views = {}
@@ -455,7 +460,7 @@ class HybridPolicy(PamdpAgent):
             algo_cls = classes[role]
             try:
                 self.models[role] = algo_cls.load(
-                    io.BytesIO(blobs[role]), env=self.views.get(role), device=device
+                    io.BytesIO(blobs[f"{role}.zip"]), env=self.views.get(role), device=device
                 )
             except Exception as e:  # a damaged archive fails in many ways inside SB3
                 raise ValueError(
@@ -657,73 +662,7 @@ def _monitor_time(path: Path) -> float:
     return 0.0
 
 
-def _progress_bar(total: int) -> Any:
-    try:
-        from tqdm.auto import tqdm
-    except ImportError as e:
-        raise ImportError(
-            "progress_bar=True needs tqdm: `pip install 'pamdp[progress]'`."
-        ) from e
-    return tqdm(total=total, unit="step", desc="PAMDP steps")
-
-
 # --- checkpoints ----------------------------------------------------------------------------
-def _read_checkpoint(path: Path) -> tuple[dict[str, Any], dict[str, bytes]]:
-    path = existing_zip_path(path)
-    try:
-        with zipfile.ZipFile(path) as archive:
-            names = set(archive.namelist())
-            missing = {"hybrid.json", "discrete.zip", "continuous.zip"} - names
-            if missing:
-                raise ValueError(
-                    f"{path} is not a pamdp HybridPolicy checkpoint (missing {sorted(missing)})."
-                )
-            meta = json.loads(archive.read("hybrid.json"))
-            blobs = {role: archive.read(f"{role}.zip") for role in _ROLES}
-    except (
-        zipfile.BadZipFile, EOFError, ValueError, zipfile.LargeZipFile, OSError
-    ) as e:  # json.JSONDecodeError and UnicodeDecodeError are ValueErrors
-        raise ValueError(f"{path} is corrupted or not a pamdp checkpoint: {e}") from e
-    if isinstance(meta, dict) and meta.get("format") != CHECKPOINT_FORMAT:
-        raise ValueError(
-            f"{path} has checkpoint format {meta.get('format')!r}; this version of pamdp reads "
-            f"format {CHECKPOINT_FORMAT}."
-        )
-    return check_meta(meta, _META_SCHEMA, f"{path} (hybrid.json)"), blobs
-
-
-def _check_same_problem(
-    path: str | Path,
-    meta: dict[str, Any],
-    saved: ParameterLayout,
-    layout: ParameterLayout,
-    observation_space: gym.Space,
-) -> None:
-    if saved != layout:
-        raise ValueError(
-            f"{path} was trained on actions {saved.describe()}, but the environment has "
-            f"{layout.describe()}."
-        )
-    if list(observation_space.shape) != list(meta["observation_shape"]):
-        raise ValueError(
-            f"{path} was trained on observations of shape {tuple(meta['observation_shape'])}, "
-            f"but the environment's are {observation_space.shape}."
-        )
-
-
-def _import_class(qualified: str, path: str | Path) -> type[BaseAlgorithm]:
-    module, _, name = qualified.partition(":")
-    try:
-        cls = getattr(importlib.import_module(module), name)
-    except (ImportError, AttributeError, ValueError) as e:
-        raise ValueError(
-            f"{path} needs the algorithm {qualified!r}, which is not available: {e}"
-        ) from e
-    if not (isinstance(cls, type) and issubclass(cls, BaseAlgorithm)):
-        raise ValueError(f"{path} names {qualified!r}, which is not an SB3 algorithm class.")
-    return cls
-
-
 def _check_roles(
     path: str | Path,
     meta: dict[str, Any],
@@ -756,8 +695,3 @@ def _check_roles(
                 f"{obs_shape} (are the roles swapped?)."
             )
 
-
-def _version() -> str:
-    from pamdp import __version__
-
-    return __version__

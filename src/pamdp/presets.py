@@ -35,6 +35,8 @@ from typing import Any
 
 import gymnasium as gym
 
+from pamdp.save_util import import_object
+
 #: The names :func:`load_preset` accepts.
 PRESETS = ("tuned", "paper", "none")
 #: The keys a preset block may have.
@@ -213,18 +215,6 @@ def _merge(default: Mapping[str, Any], block: Mapping[str, Any]) -> dict[str, An
         else:
             merged[key] = copy.deepcopy(value)
     return merged
-
-
-def import_object(qualified: str) -> Any:
-    """``module:name`` → the object.
-
-    :raises ValueError: if it cannot be imported.
-    """
-    module, _, name = qualified.partition(":")
-    try:
-        return getattr(importlib.import_module(module), name)
-    except (ImportError, AttributeError, ValueError) as e:
-        raise ValueError(f"Cannot import {qualified!r}: {e}") from e
 
 
 def _tuples(value: Any) -> Any:

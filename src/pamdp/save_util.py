@@ -1,14 +1,38 @@
-"""Checkpoint machinery shared by :class:`pamdp.HybridPolicy` and the baselines: file names
-and the validation of the metadata."""
+"""The one checkpoint format of every pamdp agent, and writing files that are never seen half
+written.
+
+A checkpoint is a zip file holding a JSON metadata member (its ``format`` key the version of
+the layout, checked on load against a :class:`CheckpointFormat`) and binary members (SB3
+archives for :class:`pamdp.HybridPolicy`, a torch state for the baselines). Agents declare
+what they save; this module does the file handling, as Stable-Baselines3's
+``common/save_util.py`` does for SB3's algorithms.
+"""
 
 from __future__ import annotations
 
+import importlib
+import json
+import os
+import zipfile
+from collections.abc import Mapping
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from pamdp.spaces import ParameterLayout
+
+
+def atomic_write_text(path: str | os.PathLike, text: str) -> None:
+    """Write ``text`` to ``path`` so that readers see the old or the new file, never half."""
+    path = Path(path)
+    tmp = path.with_name(f".{path.name}.tmp")
+    with open(tmp, "w", encoding="utf-8") as f:
+        f.write(text)
+        f.flush()
+        os.fsync(f.fileno())
+    os.replace(tmp, path)
 
 
 def zip_path(path: str | Path) -> Path:
@@ -119,3 +143,136 @@ def layout_from_meta(meta: dict[str, Any], source: str) -> ParameterLayout:
             f"{len(layout.high)} high."
         )
     return layout
+
+
+# --- the archive ----------------------------------------------------------------------------
+@dataclass(frozen=True)
+class CheckpointFormat:
+    """What one kind of agent writes into its checkpoint.
+
+    :param kind: the agent kind named in messages (``"HybridPolicy"``, ``"baseline"``).
+    :param meta_name: the JSON metadata member (``"hybrid.json"``).
+    :param members: the binary members, all required.
+    :param version: the ``format`` this version of pamdp writes and reads; raise it when the
+        layout changes.
+    :param schema: what the metadata must hold (:func:`check_meta`).
+    """
+
+    kind: str
+    meta_name: str
+    members: tuple[str, ...]
+    version: int
+    schema: dict[str, Schema]
+
+
+def save_to_zip_file(
+    path: str | Path, fmt: CheckpointFormat, meta: Mapping[str, Any], blobs: Mapping[str, bytes]
+) -> None:
+    """Write a checkpoint atomically: ``meta`` after ``format`` and ``pamdp_version``, then
+    ``blobs`` (one per member of ``fmt``).
+
+    :param path: the file, named as :func:`zip_path` says.
+    """
+    path = zip_path(path)
+    meta = {"format": fmt.version, "pamdp_version": pamdp_version(), **meta}
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(f".{path.name}.tmp")
+    with zipfile.ZipFile(tmp, "w", zipfile.ZIP_DEFLATED) as archive:
+        archive.writestr(fmt.meta_name, json.dumps(meta, indent=2))
+        for name in fmt.members:
+            archive.writestr(name, blobs[name])
+    tmp.replace(path)
+
+
+def load_from_zip_file(
+    path: str | Path, fmt: CheckpointFormat
+) -> tuple[dict[str, Any], dict[str, bytes]]:
+    """The metadata (checked against ``fmt.schema``) and the binary members of a checkpoint.
+
+    :param path: the file, or its name without ``.zip`` (:func:`existing_zip_path`).
+    :raises ValueError: naming the file if it is missing, not a zip file, truncated, of
+        another kind or format, or if its metadata does not fit the schema.
+    """
+    path = existing_zip_path(path)
+    if not path.exists():
+        raise ValueError(f"{path} does not exist.")
+    try:
+        with zipfile.ZipFile(path) as archive:
+            missing = {fmt.meta_name, *fmt.members} - set(archive.namelist())
+            if not missing:
+                meta = json.loads(archive.read(fmt.meta_name))
+                blobs = {name: archive.read(name) for name in fmt.members}
+    except (
+        zipfile.BadZipFile, EOFError, ValueError, zipfile.LargeZipFile, OSError
+    ) as e:  # json.JSONDecodeError and UnicodeDecodeError are ValueErrors
+        raise ValueError(f"{path} is corrupted or not a pamdp checkpoint: {e}") from e
+    if missing:
+        raise ValueError(
+            f"{path} is not a pamdp {fmt.kind} checkpoint (missing {sorted(missing)})."
+        )
+    if isinstance(meta, dict) and meta.get("format") != fmt.version:
+        raise ValueError(
+            f"{path} has checkpoint format {meta.get('format')!r}; this version of pamdp reads "
+            f"format {fmt.version}."
+        )
+    return check_meta(meta, fmt.schema, f"{path} ({fmt.meta_name})"), blobs
+
+
+def check_same_problem(
+    path: str | Path,
+    saved_layout: ParameterLayout,
+    layout: ParameterLayout,
+    saved_observation_shape: tuple[int, ...],
+    observation_shape: tuple[int, ...],
+) -> None:
+    """Refuse to load an agent into an environment whose actions or observations differ from
+    those it was trained on.
+
+    :raises ValueError: naming both.
+    """
+    if saved_layout != layout:
+        raise ValueError(
+            f"{path} was trained on actions {saved_layout.describe()}, but the environment has "
+            f"{layout.describe()}."
+        )
+    if tuple(saved_observation_shape) != tuple(observation_shape):
+        raise ValueError(
+            f"{path} was trained on observations of shape {tuple(saved_observation_shape)}, "
+            f"but the environment's are {tuple(observation_shape)}."
+        )
+
+
+def import_object(qualified: str) -> Any:
+    """``module:name`` → the object.
+
+    :raises ValueError: if it cannot be imported.
+    """
+    module, _, name = qualified.partition(":")
+    try:
+        return getattr(importlib.import_module(module), name)
+    except (ImportError, AttributeError, ValueError) as e:
+        raise ValueError(f"Cannot import {qualified!r}: {e}") from e
+
+
+def import_class(qualified: str, path: str | Path, base: type, what: str) -> type:
+    """The class a checkpoint names (``module:Class``), which must be a subclass of ``base``.
+
+    :param what: ``base`` in words, for the message (``"an SB3 algorithm class"``).
+    :raises ValueError: naming the file if the class cannot be imported or is not a ``base``.
+    """
+    try:
+        cls = import_object(qualified)
+    except ValueError as e:
+        raise ValueError(
+            f"{path} needs the class {qualified!r}, which is not available: {e.__cause__}"
+        ) from e
+    if not (isinstance(cls, type) and issubclass(cls, base)):
+        raise ValueError(f"{path} names {qualified!r}, which is not {what}.")
+    return cls
+
+
+def pamdp_version() -> str:
+    """The installed pamdp's version (read late: this module loads while ``pamdp`` does)."""
+    from pamdp import __version__
+
+    return __version__

@@ -29,12 +29,9 @@ from __future__ import annotations
 
 import copy
 import dataclasses
-import importlib
 import io
-import json
 import math
 import pickle
-import zipfile
 from abc import ABC, abstractmethod
 from collections.abc import Callable, Sequence
 from pathlib import Path
@@ -46,28 +43,28 @@ import torch
 from gymnasium import spaces
 from torch import nn
 
-from pamdp.evaluation import (
+from pamdp.base import (
     EnvSpec,
-    Evaluation,
     EvaluationCallback,
     PamdpAgent,
-    PeriodicEvaluation,
     make_env,
+    make_progress_bar,
     positive_int,
 )
+from pamdp.evaluation import Evaluation, PeriodicEvaluation
 from pamdp.save_util import (
     LAYOUT_SCHEMA,
-    check_meta,
+    CheckpointFormat,
+    check_same_problem,
     existing_zip_path,
+    import_class,
     layout_from_meta,
     layout_to_meta,
-    zip_path,
+    load_from_zip_file,
+    save_to_zip_file,
 )
 from pamdp.spaces import PamdpAction, ParameterLayout, check_pamdp_action_space
 
-CHECKPOINT_FORMAT = 1
-CHECKPOINT_META = "baseline.json"
-CHECKPOINT_TENSORS = "state.pt"
 #: What ``baseline.json`` of a checkpoint holds (:func:`pamdp.save_util.check_meta`).
 _META_SCHEMA = {
     "format": int,
@@ -80,6 +77,8 @@ _META_SCHEMA = {
     "seed": (int, type(None)),
     "rng_state": dict,
 }
+#: A checkpoint: ``baseline.json`` and the torch state of the networks and optimisers.
+CHECKPOINT = CheckpointFormat("baseline", "baseline.json", ("state.pt",), 1, _META_SCHEMA)
 AgentT = TypeVar("AgentT", bound="BaselineAgent")
 
 
@@ -651,7 +650,12 @@ class BaselineAgent(PamdpAgent, ABC):
             evaluator = PeriodicEvaluation(
                 self, make_env(eval_env), eval_freq, n_eval_episodes, eval_log_path, callback
             )
-        bar = _progress_bar(total_timesteps, total_episodes) if progress_bar else None
+        bar = None
+        if progress_bar:
+            by_steps = total_timesteps is not None
+            bar = make_progress_bar(
+                total_timesteps if by_steps else total_episodes, "step" if by_steps else "episode"
+            )
         start_t, start_e = self.num_timesteps, self.num_episodes
 
         def should_stop() -> bool:
@@ -712,11 +716,8 @@ class BaselineAgent(PamdpAgent, ABC):
         """Save the agent to one zip file (written atomically): the configuration, the
         spaces, the counters, the random state and the networks/weights with their optimiser
         states. The replay buffer is not saved."""
-        path = zip_path(path)
         obs_space = self.observation_space
         meta = {
-            "format": CHECKPOINT_FORMAT,
-            "pamdp_version": _version(),
             "algorithm": self.algorithm_name,
             "class": f"{type(self).__module__}:{type(self).__qualname__}",
             "config": dataclasses.asdict(self.config),
@@ -733,12 +734,7 @@ class BaselineAgent(PamdpAgent, ABC):
         }
         buffer = io.BytesIO()
         torch.save(self._state_tensors(), buffer)
-        path.parent.mkdir(parents=True, exist_ok=True)
-        tmp = path.with_name(f".{path.name}.tmp")
-        with zipfile.ZipFile(tmp, "w", zipfile.ZIP_DEFLATED) as archive:
-            archive.writestr(CHECKPOINT_META, json.dumps(meta, indent=2))
-            archive.writestr(CHECKPOINT_TENSORS, buffer.getvalue())
-        tmp.replace(path)
+        save_to_zip_file(path, CHECKPOINT, meta, {"state.pt": buffer.getvalue()})
 
     @classmethod
     def load(
@@ -759,16 +755,16 @@ class BaselineAgent(PamdpAgent, ABC):
             another algorithm, or for an environment whose spaces differ from ``env``'s.
         """
         path = existing_zip_path(path)
-        meta, blob = _read_checkpoint(path)
+        meta, blobs = load_from_zip_file(path, CHECKPOINT)
         target = cls
-        recorded = _import_class(meta["class"], path)
+        recorded = import_class(meta["class"], path, BaselineAgent, "a baseline agent")
         if cls is BaselineAgent or cls.__abstractmethods__ or issubclass(recorded, cls):
             target = recorded
         else:
             raise ValueError(
                 f"{path} holds a {recorded.__name__} checkpoint, not a {cls.__name__} one."
             )
-        source = f"{path} ({CHECKPOINT_META})"
+        source = f"{path} ({CHECKPOINT.meta_name})"
         layout = layout_from_meta(meta["layout"], source)
         obs_meta = meta["observation_space"]
         try:
@@ -790,9 +786,13 @@ class BaselineAgent(PamdpAgent, ABC):
             agent = target(env, seed=meta.get("seed"), device=device, verbose=verbose, **config)
         except TypeError as e:
             raise ValueError(f"{path} has an invalid configuration: {e}") from e
-        _check_same_problem(path, layout, agent.layout, obs_space, agent.observation_space)
+        check_same_problem(
+            path, layout, agent.layout, obs_space.shape, agent.observation_space.shape
+        )
         try:
-            state = torch.load(io.BytesIO(blob), map_location=agent.device, weights_only=True)
+            state = torch.load(
+                io.BytesIO(blobs["state.pt"]), map_location=agent.device, weights_only=True
+            )
             agent._load_state_tensors(state)
             agent.num_timesteps = int(meta["num_timesteps"])
             agent.num_episodes = int(meta["num_episodes"])
@@ -904,83 +904,6 @@ class OffPolicyAgent(BaselineAgent):
         out = {k: self._to_tensor(v) for k, v in batch.items() if k != "discrete"}
         out["discrete"] = torch.as_tensor(batch["discrete"], device=self.device)
         return out
-
-
-# --- evaluation and checkpoint helpers ------------------------------------------------------
-def _progress_bar(total_timesteps: int | None, total_episodes: int | None) -> Any:
-    try:
-        from tqdm.auto import tqdm
-    except ImportError as e:
-        raise ImportError("progress_bar=True needs tqdm: `pip install 'pamdp[progress]'`.") from e
-    if total_timesteps is not None:
-        return tqdm(total=total_timesteps, unit="step", desc="PAMDP steps")
-    return tqdm(total=total_episodes, unit="episode", desc="episodes")
-
-
-def _read_checkpoint(path: Path) -> tuple[dict[str, Any], bytes]:
-    if not path.exists():
-        raise ValueError(f"{path} does not exist.")
-    try:
-        with zipfile.ZipFile(path) as archive:
-            names = set(archive.namelist())
-            missing = {CHECKPOINT_META, CHECKPOINT_TENSORS} - names
-            if missing:
-                raise ValueError(
-                    f"{path} is not a pamdp baseline checkpoint (missing {sorted(missing)})."
-                )
-            meta = json.loads(archive.read(CHECKPOINT_META))
-            blob = archive.read(CHECKPOINT_TENSORS)
-    except (zipfile.BadZipFile, EOFError, json.JSONDecodeError, zipfile.LargeZipFile, OSError) as e:
-        raise ValueError(f"{path} is corrupted or not a pamdp baseline checkpoint: {e}") from e
-    if isinstance(meta, dict) and meta.get("format") != CHECKPOINT_FORMAT:
-        raise ValueError(
-            f"{path} has checkpoint format {meta.get('format')!r}; this version of pamdp reads "
-            f"format {CHECKPOINT_FORMAT}."
-        )
-    return check_meta(meta, _META_SCHEMA, f"{path} ({CHECKPOINT_META})"), blob
-
-
-def _import_class(qualified: str, path: Path) -> type[BaselineAgent]:
-    module, _, name = qualified.partition(":")
-    try:
-        cls = getattr(importlib.import_module(module), name)
-    except (ImportError, AttributeError, ValueError) as e:
-        raise ValueError(
-            f"{path} needs the class {qualified!r}, which is not available: {e}"
-        ) from e
-    if not (isinstance(cls, type) and issubclass(cls, BaselineAgent)):
-        raise ValueError(f"{path} names {qualified!r}, which is not a baseline agent.")
-    return cls
-
-
-def _check_same_problem(
-    path: Path,
-    saved: ParameterLayout,
-    layout: ParameterLayout,
-    saved_obs: spaces.Box,
-    obs_space: spaces.Box,
-) -> None:
-    same_layout = (
-        saved.shapes == layout.shapes
-        and np.allclose(saved.low, layout.low)
-        and np.allclose(saved.high, layout.high)
-    )
-    if not same_layout:
-        raise ValueError(
-            f"{path} was trained on actions {saved.describe()}, but the environment has "
-            f"{layout.describe()}."
-        )
-    if saved_obs.shape != obs_space.shape:
-        raise ValueError(
-            f"{path} was trained on observations of shape {saved_obs.shape}, but the "
-            f"environment's are {obs_space.shape}."
-        )
-
-
-def _version() -> str:
-    from pamdp import __version__
-
-    return __version__
 
 
 def clone_module(module: nn.Module) -> nn.Module:

@@ -22,7 +22,7 @@ from typing import Any
 from hydra.experimental.callback import Callback
 from omegaconf import DictConfig
 
-from pamdp.evaluation import atomic_write_text
+from pamdp.save_util import atomic_write_text
 
 TOKEN_FILE = ".pamdp_sweep"
 MARKER_DIR = ".pamdp_jobs"

@@ -64,9 +64,10 @@ from hydra.types import RunMode
 from omegaconf import MISSING, DictConfig, OmegaConf
 
 from pamdp import __version__
-from pamdp.evaluation import EVAL_COLUMNS, EvalLog, atomic_write_text
+from pamdp.evaluation import EVAL_COLUMNS, EvalLog
 from pamdp.experiments import callbacks as sweep
 from pamdp.hybrid import HybridPolicy
+from pamdp.save_util import atomic_write_text
 
 try:
     import fcntl
@@ -715,7 +716,8 @@ def make_env_factory(cfg: DictConfig) -> Callable[[], Any]:
 
     :raises ConfigError: if ``env.id`` is not a registered environment.
     """
-    from pamdp.presets import env_factory, import_object
+    from pamdp.presets import env_factory
+    from pamdp.save_util import import_object
 
     try:
         gym.spec(cfg.env.id)

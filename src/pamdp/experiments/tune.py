@@ -64,8 +64,9 @@ from optuna.trial import BaseTrial, FrozenTrial, TrialState
 
 import pamdp  # noqa: F401  (registers the benchmark environments)
 from pamdp.algorithms import algorithm_names
-from pamdp.evaluation import Evaluation, atomic_write_text
-from pamdp.presets import env_factory, import_object
+from pamdp.evaluation import Evaluation
+from pamdp.presets import env_factory
+from pamdp.save_util import atomic_write_text, import_object
 
 #: A search space: ``sampler(trial, prefix) -> constructor kwargs``; every parameter it
 #: suggests is named ``f"{prefix}.{name}"``.
