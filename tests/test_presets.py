@@ -11,7 +11,7 @@ import yaml
 from hydra import compose, initialize_config_dir
 
 import pamdp
-from pamdp.experiments import train
+from pamdp.experiments import config, train
 from pamdp.presets import PRESETS, load_preset, preset_directory, read_preset_file
 
 PACKAGED = sorted(preset_directory().glob("*.yaml"))
@@ -134,7 +134,7 @@ def test_unknown_presets_pairs_and_environments_are_refused():
 
 # --- the runner ---------------------------------------------------------------------------------
 def test_the_runner_fills_in_the_preset_and_explicit_settings_win():
-    resolved = train.apply_preset(compose_train("env=goal"))
+    resolved = config.apply_preset(compose_train("env=goal"))
     preset = load_preset("Goal-v0", "ppo-sac")
     assert resolved.env.wrapper == preset.env_wrapper
     assert resolved.total_timesteps == preset.n_timesteps
@@ -144,7 +144,7 @@ def test_the_runner_fills_in_the_preset_and_explicit_settings_win():
         k: v for k, v in preset.continuous.items() if k != "policy_kwargs"
     } | {"policy_kwargs": preset.continuous["policy_kwargs"]}
 
-    explicit = train.apply_preset(
+    explicit = config.apply_preset(
         compose_train(
             "env=goal",
             "total_timesteps=1234",
@@ -163,24 +163,24 @@ def test_the_runner_fills_in_the_preset_and_explicit_settings_win():
 
 
 def test_preset_none_and_baselines_use_the_default_budget():
-    none = train.apply_preset(compose_train("preset=none"))
-    assert none.total_timesteps == train.DEFAULT_TIMESTEPS
+    none = config.apply_preset(compose_train("preset=none"))
+    assert none.total_timesteps == config.DEFAULT_TIMESTEPS
     assert none.cycle_steps is None and dict(none.continuous.kwargs) == {}
-    baseline = train.apply_preset(compose_train("algo=mpdqn"))
-    assert baseline.total_timesteps == train.DEFAULT_TIMESTEPS
+    baseline = config.apply_preset(compose_train("algo=mpdqn"))
+    assert baseline.total_timesteps == config.DEFAULT_TIMESTEPS
 
 
 def test_the_runner_refuses_bad_presets_with_one_line():
-    with pytest.raises(train.ConfigError, match="preset='best' is unknown"):
-        train.apply_preset(compose_train("preset=best"))
-    with pytest.raises(train.ConfigError, match="No tuned preset"):
-        train.apply_preset(compose_train("env.id=CartPole-v1"))
+    with pytest.raises(config.ConfigError, match="preset='best' is unknown"):
+        config.apply_preset(compose_train("preset=best"))
+    with pytest.raises(config.ConfigError, match="No tuned preset"):
+        config.apply_preset(compose_train("env.id=CartPole-v1"))
 
 
 def test_a_wrapper_that_cannot_be_imported_is_a_config_error():
-    cfg = train.apply_preset(compose_train("env.wrapper=nowhere:Nothing"))
-    with pytest.raises(train.ConfigError, match=r"env\.wrapper: Cannot import 'nowhere:Nothing'"):
-        train.make_env_factory(cfg)
+    cfg = config.apply_preset(compose_train("env.wrapper=nowhere:Nothing"))
+    with pytest.raises(config.ConfigError, match=r"env\.wrapper: Cannot import 'nowhere:Nothing'"):
+        config.make_env_factory(cfg)
 
 
 def test_a_tuned_block_written_by_pamdp_tune_is_a_valid_preset(tmp_path: Path):
@@ -225,9 +225,9 @@ def test_a_preset_may_set_n_envs_and_the_command_line_still_wins(tmp_path, monke
     path = tmp_path / "Platform-v0.yaml"
     path.write_text("ppo-sac: {n_timesteps: 64, hybrid: {n_envs: 2, cycle_steps: [8, 8]}}\n")
     monkeypatch.setattr("pamdp.presets.preset_file", lambda env_id: path)
-    resolved = train.apply_preset(compose_train())
+    resolved = config.apply_preset(compose_train())
     assert resolved.n_envs == 2 and list(resolved.cycle_steps) == [8, 8]
-    assert train.apply_preset(compose_train("n_envs=1")).n_envs == 1
+    assert config.apply_preset(compose_train("n_envs=1")).n_envs == 1
     path.write_text("ppo-sac: {hybrid: {seed: 3}}\n")
-    with pytest.raises(train.ConfigError, match=r"sets hybrid\.seed, which pamdp train does not"):
-        train.apply_preset(compose_train())
+    with pytest.raises(config.ConfigError, match=r"sets hybrid\.seed, which pamdp train does not"):
+        config.apply_preset(compose_train())

@@ -69,7 +69,7 @@ def test_a_failing_job_does_not_stop_the_others_and_a_rerun_skips_finished_ones(
     assert "Failed runs" in first.stderr
     assert f"{sweep_dir / ppo}: TypeError" in first.stderr and "buffer_size" in first.stderr
     assert "2 runs, 1 trained, 0 skipped (finished before), 1 failed." in first.stdout
-    assert "| dqn-sac | PamdpBandit-v0 | 0 | finished | 200 |" in first.stdout
+    assert "| hybrid-dqn-sac | PamdpBandit-v0 | 0 | finished | 200 |" in first.stdout
 
     # The re-run (after, say, an interruption) leaves the finished run alone.
     finished = sweep_dir / sac / "eval.csv"
@@ -164,10 +164,10 @@ def test_every_configuration_of_a_sweep_gets_its_own_directory(tmp_path: Path) -
 
 
 def test_a_run_directory_is_held_by_one_process_at_a_time(tmp_path: Path) -> None:
-    from pamdp.experiments import train
+    from pamdp.experiments import rundir, train
 
     with train._exclusive(tmp_path / "run"):
-        with pytest.raises(train.RunDirConflict, match="is in use by another pamdp train"):
+        with pytest.raises(rundir.RunDirConflict, match="is in use by another pamdp train"):
             with train._exclusive(tmp_path / "run"):
                 pass
     with train._exclusive(tmp_path / "run"):  # released

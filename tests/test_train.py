@@ -20,7 +20,7 @@ from omegaconf import OmegaConf
 
 from pamdp import HybridPolicy, cli
 from pamdp.evaluation import EVAL_COLUMNS
-from pamdp.experiments import train
+from pamdp.experiments import config, methods, rundir, train
 
 SUMMARY_KEYS = {
     "algo",
@@ -150,9 +150,9 @@ def test_a_run_writes_every_artifact(tiny_run: tuple[Path, subprocess.CompletedP
     assert summary["steps_per_s"] == pytest.approx(300 / summary["wall_time_s"], rel=1e-3)
 
     table = [line for line in result.stdout.splitlines() if line.startswith("|")]
-    assert table[0].startswith("| pair | env | seed |")
+    assert table[0].startswith("| method | env | seed |")
     assert any(
-        line.startswith("| dqn-sac | PamdpBandit-v0 | 0 | finished | 300 |") for line in table
+        line.startswith("| hybrid-dqn-sac | PamdpBandit-v0 | 0 | finished | 300 |") for line in table
     )
 
     agent = HybridPolicy.load(run_dir / "final_model.zip")
@@ -178,7 +178,7 @@ def test_a_finished_run_is_skipped(tiny_run: tuple[Path, subprocess.CompletedPro
     result = pamdp_train(*TINY, f"hydra.run.dir={run_dir}", cwd=run_dir.parent)
     assert result.returncode == 0, result.stderr
     assert "Skipped" in result.stdout
-    assert "| dqn-sac | PamdpBandit-v0 | 0 | finished | 300 |" in result.stdout
+    assert "| hybrid-dqn-sac | PamdpBandit-v0 | 0 | finished | 300 |" in result.stdout
     assert {p: p.stat().st_mtime_ns for p in before} == before
 
 
@@ -243,7 +243,7 @@ def test_the_summary_tells_trained_from_requested_steps() -> None:
         {"algo": {"name": "hybrid"}, "env": {"id": "Platform-v0"}, "discrete": {"name": "ppo"},
          "continuous": {"name": "ppo"}, "seed": 0, "preset": "tuned", "total_timesteps": 3000}
     )
-    summary = train.summarize(cfg, "finished", 3072, 10.0, [])
+    summary = rundir.summarize(cfg, "finished", 3072, 10.0, [])
     assert summary["total_timesteps"] == 3072 and summary["requested_timesteps"] == 3000
 
 
@@ -268,7 +268,7 @@ def test_a_killed_run_resumes_from_its_checkpoint(tmp_path: Path) -> None:
     try:
         deadline = time.monotonic() + 120
         while time.monotonic() < deadline and process.poll() is None:
-            meta = train.read_json(run_dir / "checkpoint.json")
+            meta = rundir.read_json(run_dir / "checkpoint.json")
             if meta is not None and meta["num_timesteps"] >= 250:
                 break
             time.sleep(0.05)
@@ -277,9 +277,9 @@ def test_a_killed_run_resumes_from_its_checkpoint(tmp_path: Path) -> None:
         os.kill(process.pid, signal.SIGKILL)
     finally:
         process.wait()
-    stopped = train.read_json(run_dir / "summary.json")
+    stopped = rundir.read_json(run_dir / "summary.json")
     assert stopped is not None and stopped["status"] == "running"
-    done = train.read_json(run_dir / "checkpoint.json")["num_timesteps"]
+    done = rundir.read_json(run_dir / "checkpoint.json")["num_timesteps"]
     assert done < 1500
     kept = [r for r in eval_rows(run_dir) if int(r["timesteps"]) <= done]
 
@@ -314,7 +314,7 @@ def test_resuming_drops_the_episodes_of_the_discarded_steps_from_the_monitor_log
     episodes = "".join(f"1.0,3,{0.1 * i:.1f}\n" for i in range(1, 11))
     log.write_text('#{"t_start": 0, "env_id": "x"}\nr,l,t\n' + episodes + "1.0,3,1.")
     with open(log, "a") as appending:  # the resumed Monitor has it open already
-        train._truncate_monitor_logs(tmp_path, 10)
+        rundir.truncate_monitor_logs(tmp_path, 10)
         appending.write("2.0,3,1.2\n")
     rows = log.read_text().splitlines()[2:]
     assert rows == ["1.0,3,0.1", "1.0,3,0.2", "1.0,3,0.3", "2.0,3,1.2"]
@@ -333,7 +333,7 @@ def test_ctrl_c_ends_with_one_line_and_an_interrupted_run_that_resumes(tmp_path:
     try:
         deadline = time.monotonic() + 120
         while time.monotonic() < deadline and process.poll() is None:
-            meta = train.read_json(run_dir / "checkpoint.json")
+            meta = rundir.read_json(run_dir / "checkpoint.json")
             if meta is not None and meta["num_timesteps"] >= 250:
                 break
             time.sleep(0.05)
@@ -344,17 +344,17 @@ def test_ctrl_c_ends_with_one_line_and_an_interrupted_run_that_resumes(tmp_path:
     finally:
         if process.poll() is None:
             process.kill()
-    done = train.read_json(run_dir / "checkpoint.json")["num_timesteps"]
+    done = rundir.read_json(run_dir / "checkpoint.json")["num_timesteps"]
     assert process.returncode == 130
     lines = [line for line in stderr.splitlines() if line.strip()]
     assert lines == [
         f"pamdp train: interrupted at step {done}; run the same command to resume."
     ], stderr
-    summary = train.read_json(run_dir / "summary.json")
+    summary = rundir.read_json(run_dir / "summary.json")
     assert summary["status"] == "interrupted" and summary["total_timesteps"] == done
     result = pamdp_train(*args, cwd=tmp_path)
     assert result.returncode == 0, result.stderr
-    assert train.read_json(run_dir / "summary.json")["status"] == "finished"
+    assert rundir.read_json(run_dir / "summary.json")["status"] == "finished"
 
 
 @pytest.mark.parametrize(
@@ -409,10 +409,10 @@ def test_the_schema_and_the_yaml_agree() -> None:
     primary = OmegaConf.load(train.CONFIG_DIR / "train.yaml")
     keys = {k for k in primary if k not in ("defaults", "hydra")}
     nested = {"env", "algo", "discrete", "continuous"}
-    schema = {f.name for f in dataclasses.fields(train.TrainConfig)} - nested
+    schema = {f.name for f in dataclasses.fields(config.TrainConfig)} - nested
     assert keys == schema
     for algo in (train.CONFIG_DIR / "algo").glob("*.yaml"):
-        assert OmegaConf.load(algo).name in train.ALGORITHMS, algo.name
+        assert OmegaConf.load(algo).name in methods.METHODS, algo.name
 
 
 @pytest.mark.parametrize("experiment", ["quick", "paper_platform", "paper_goal"])
@@ -425,8 +425,8 @@ def test_the_experiments_compose(experiment: str) -> None:
     grid = cfg.hydra.sweeper.params
     with open_dict(cfg):
         del cfg["hydra"]  # the task function never sees it
-    cfg = train.apply_preset(cfg)
-    train.check_config(cfg)
+    cfg = config.apply_preset(cfg)
+    config.check_config(cfg)
     assert cfg.name == experiment
     if experiment.startswith("paper_"):
         assert cfg.preset == "paper" and cfg.partner_exploration == "both"

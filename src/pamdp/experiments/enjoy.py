@@ -14,7 +14,9 @@ import gymnasium as gym
 import numpy as np
 from omegaconf import DictConfig, OmegaConf
 
-from pamdp.experiments.train import AgentContext, ConfigError, get_algorithm, read_json
+from pamdp.experiments.agents import BUILDERS, AgentContext
+from pamdp.experiments.config import ConfigError, get_method
+from pamdp.experiments.rundir import read_json
 
 MODELS = {"best": "best_model.zip", "final": "final_model.zip", "checkpoint": "checkpoint.zip"}
 RECORD_FORMATS = (".gif", ".mp4")
@@ -169,7 +171,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         render_mode = "rgb_array" if args.record is not None else args.render
         env = make_env(cfg, render_mode)
         algo = (read_json(args.run_dir / "summary.json") or {}).get("algo", cfg.algo.name)
-        agent = get_algorithm(algo).make(AgentContext(cfg, None, path))
+        agent = BUILDERS[get_method(algo).kind](AgentContext(cfg, None, path))
         try:
             returns, successes, frames = play(
                 agent, env, args.episodes, args.seed, not args.stochastic, args.record is not None
