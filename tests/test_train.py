@@ -447,7 +447,7 @@ def test_every_agent_yaml_names_an_algorithm_of_its_role() -> None:
 
     for role in ("discrete", "continuous"):
         files = sorted((train.CONFIG_DIR / role).glob("*.yaml"))
-        assert files
+        assert {path.stem for path in files} == set(algorithm_names(role)), "one file per name"
         for path in files:
             agent = OmegaConf.load(path)
             assert agent.name == path.stem and agent.name in algorithm_names(role)
