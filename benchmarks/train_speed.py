@@ -26,7 +26,7 @@ import gymnasium as gym
 import torch
 
 import pamdp
-from pamdp.wrappers.views import DiscreteView, LivePamdp, ParameterView
+from pamdp.hybrid.views import DiscreteView, LivePamdp, ParameterView
 
 
 class Timer:

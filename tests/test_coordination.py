@@ -28,7 +28,7 @@ def chosen_ks(agent: pamdp.HybridPolicy, obs: np.ndarray, repeats: int = 20) -> 
 def parameters(agent: pamdp.HybridPolicy, obs: np.ndarray, repeats: int = 5) -> np.ndarray:
     """The continuous partner's parameters for each (state, k = 0), asked ``repeats`` times."""
     partner = agent.views["discrete"].partner
-    enhanced = pamdp.wrappers.views.with_action(obs, np.zeros(len(obs), np.int64), 3)
+    enhanced = pamdp.hybrid.views.with_action(obs, np.zeros(len(obs), np.int64), 3)
     return np.stack([np.asarray(partner(enhanced)) for _ in range(repeats)])
 
 

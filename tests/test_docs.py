@@ -12,8 +12,8 @@ MODULES = [
     "pamdp.envs.bandit",
     "pamdp.wrappers.adapters",
     "pamdp.wrappers.decomposed",
-    "pamdp.wrappers.views",
-    "pamdp.hybrid",
+    "pamdp.hybrid.views",
+    "pamdp.hybrid.policy",
     "pamdp.presets",
 ]
 

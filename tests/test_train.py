@@ -151,9 +151,8 @@ def test_a_run_writes_every_artifact(tiny_run: tuple[Path, subprocess.CompletedP
 
     table = [line for line in result.stdout.splitlines() if line.startswith("|")]
     assert table[0].startswith("| method | env | seed |")
-    assert any(
-        line.startswith("| hybrid-dqn-sac | PamdpBandit-v0 | 0 | finished | 300 |") for line in table
-    )
+    row = "| hybrid-dqn-sac | PamdpBandit-v0 | 0 | finished | 300 |"
+    assert any(line.startswith(row) for line in table)
 
     agent = HybridPolicy.load(run_dir / "final_model.zip")
     k, params = agent.predict([0.1, -0.2, 0.0])[0]
@@ -443,7 +442,7 @@ def test_the_experiments_compose(experiment: str) -> None:
 def test_every_agent_yaml_names_an_algorithm_of_its_role() -> None:
     from omegaconf import OmegaConf
 
-    from pamdp.algorithms import algorithm_names
+    from pamdp.hybrid.algorithms import algorithm_names
 
     for role in ("discrete", "continuous"):
         files = sorted((train.CONFIG_DIR / role).glob("*.yaml"))

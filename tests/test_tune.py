@@ -19,10 +19,10 @@ import pytest
 import yaml
 from optuna.trial import TrialState
 
-from pamdp.algorithms import algorithm_names
 from pamdp.evaluation import Evaluation
 from pamdp.experiments import tune as T
 from pamdp.hybrid import HybridPolicy
+from pamdp.hybrid.algorithms import algorithm_names
 
 ENV = "PamdpBandit-v0"
 # Tiny but real: 3-step episodes, a few hundred PAMDP steps per trial.

@@ -17,9 +17,9 @@ from pamdp.spaces import ParameterLayout, check_pamdp_action_space
 from pamdp.wrappers import GoalObservationWrapper, PamdpToMdp, SharedParameters
 
 if TYPE_CHECKING:
-    from pamdp.hybrid import HybridPolicy
-    from pamdp.wrappers.views import (
+    from pamdp.hybrid import (
         DiscreteView,
+        HybridPolicy,
         LivePamdp,
         PamdpToMdpView,
         ParameterView,
@@ -28,13 +28,10 @@ if TYPE_CHECKING:
 
 __version__ = "0.1.0"
 
-_LAZY = {
-    "HybridPolicy": "pamdp.hybrid",
-    **{
-        name: "pamdp.wrappers.views"
-        for name in ("DiscreteView", "LivePamdp", "PamdpToMdpView", "ParameterView", "make_views")
-    },
-}
+#: Loaded on first use: they need Stable-Baselines3 and torch.
+_LAZY = (
+    "DiscreteView", "HybridPolicy", "LivePamdp", "PamdpToMdpView", "ParameterView", "make_views"
+)
 
 __all__ = [
     "DiscreteView",
@@ -56,7 +53,7 @@ __all__ = [
 
 def __getattr__(name: str) -> Any:
     if name in _LAZY:
-        return getattr(importlib.import_module(_LAZY[name]), name)
+        return getattr(importlib.import_module("pamdp.hybrid"), name)
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 

@@ -63,8 +63,8 @@ from optuna.storages import BaseStorage
 from optuna.trial import BaseTrial, FrozenTrial, TrialState
 
 import pamdp  # noqa: F401  (registers the benchmark environments)
-from pamdp.algorithms import algorithm_names
 from pamdp.evaluation import Evaluation
+from pamdp.hybrid.algorithms import algorithm_names
 from pamdp.presets import env_factory
 from pamdp.save_util import atomic_write_text, import_object
 
@@ -241,7 +241,7 @@ def sample_ddpg(trial: BaseTrial, prefix: str) -> dict[str, Any]:
     return kwargs
 
 
-#: Search space of each algorithm, by its registered name (:mod:`pamdp.algorithms`).
+#: Search space of each algorithm, by its registered name (:mod:`pamdp.hybrid.algorithms`).
 SAMPLERS: dict[str, Sampler] = {
     "ppo": sample_ppo,
     "a2c": sample_a2c,

@@ -1,7 +1,8 @@
-"""Wrappers: the decomposed MDP, the two agent views, and space adapters.
+"""Gymnasium wrappers for PAMDPs: the decomposed MDP (:class:`PamdpToMdp`), space adapters and
+Goal's keeper features.
 
-The views need Stable-Baselines3 (and so torch); they are imported on first use, so that
-``import pamdp`` stays light for users who only want the environments.
+The two agent views that used to live here are SB3 ``VecEnv``\\ s and belong to the hybrid
+agent: :mod:`pamdp.hybrid.views`. Their old names here still work and load that module.
 """
 
 from __future__ import annotations
@@ -13,15 +14,12 @@ from pamdp.wrappers.adapters import SharedParameters
 from pamdp.wrappers.decomposed import PamdpToMdp
 from pamdp.wrappers.goal_features import GoalObservationWrapper
 
-_LAZY = {
-    name: "pamdp.wrappers.views"
-    for name in ("DiscreteView", "LivePamdp", "PamdpToMdpView", "ParameterView", "make_views")
-}
+__all__ = ["GoalObservationWrapper", "PamdpToMdp", "SharedParameters"]
 
-__all__ = ["GoalObservationWrapper", "PamdpToMdp", "SharedParameters", *_LAZY]
+_MOVED = ("DiscreteView", "LivePamdp", "PamdpToMdpView", "ParameterView", "make_views")
 
 
 def __getattr__(name: str) -> Any:
-    if name in _LAZY:
-        return getattr(importlib.import_module(_LAZY[name]), name)
+    if name in _MOVED:  # the views' old import path
+        return getattr(importlib.import_module("pamdp.hybrid.views"), name)
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

@@ -23,7 +23,6 @@ from stable_baselines3.common.type_aliases import TrainFrequencyUnit
 from stable_baselines3.common.utils import get_latest_run_id
 from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecEnv
 
-from pamdp.algorithms import AlgorithmSpec, Role, algorithm_name, is_on_policy, resolve_algorithm
 from pamdp.base import (
     EnvSpec,
     EvaluationCallback,
@@ -33,6 +32,14 @@ from pamdp.base import (
     positive_int,
 )
 from pamdp.evaluation import Evaluation, PeriodicEvaluation
+from pamdp.hybrid.algorithms import (
+    AlgorithmSpec,
+    Role,
+    algorithm_name,
+    is_on_policy,
+    resolve_algorithm,
+)
+from pamdp.hybrid.views import DiscreteView, ParameterView, make_views, with_action
 from pamdp.save_util import (
     LAYOUT_SCHEMA,
     CheckpointFormat,
@@ -44,7 +51,6 @@ from pamdp.save_util import (
     save_to_zip_file,
 )
 from pamdp.spaces import PamdpAction, ParameterLayout, check_pamdp_action_space
-from pamdp.wrappers.views import DiscreteView, ParameterView, make_views, with_action
 
 #: PAMDP steps per (discrete, continuous) turn when not given: about this many, rounded up to
 #: whole rollouts. The continuous agent gets two thirds of the budget: learning parameters for
