@@ -15,7 +15,7 @@ import pandas as pd
 import pytest
 import scipy.stats
 
-from pamdp.experiments import report
+from pamdp.experiments import methods, report
 
 REPS = 400  # bootstrap replications: enough for a stable test, fast on 2 cores
 N_EVALS = 20  # evaluations per run (every 1000 PAMDP steps)
@@ -198,7 +198,9 @@ def _per_run(spec: dict) -> dict[str, float]:
 
 
 def _method(spec: dict) -> str:
-    return f"{spec['discrete']}+{spec['continuous']}" if spec["algo"] == "hybrid" else spec["algo"]
+    if spec["algo"] == "hybrid":
+        return f"hybrid-{spec['discrete']}-{spec['continuous']}"
+    return spec["algo"]
 
 
 def _expected_groups(specs: dict, env: str) -> dict[str, dict[str, list[float]]]:
@@ -239,10 +241,10 @@ def _check_cell(cell: str, values: list[float]) -> None:
 
 
 LABELS = {
-    "dqn+sac": ("DQN", "SAC"),
-    "dqn+td3": ("DQN", "TD3"),
-    "ppo+sac": ("PPO", "SAC"),
-    "ppo+td3": ("PPO", "TD3"),
+    "hybrid-dqn-sac": ("DQN", "SAC"),
+    "hybrid-dqn-td3": ("DQN", "TD3"),
+    "hybrid-ppo-sac": ("PPO", "SAC"),
+    "hybrid-ppo-td3": ("PPO", "TD3"),
     "pdqn": "P-DQN",
     "mpdqn": "MP-DQN",
     "qpamdp": "Q-PAMDP",
@@ -330,7 +332,8 @@ def test_load_runs_per_run_values(sweep: dict) -> None:
     curves = data.curves
     assert list(curves.columns) == ["run_id", "timesteps", "mean_return", "success_rate"]
     assert len(curves) == sum(len(s["returns"]) for s in finished)
-    one = runs[(runs["method"] == "dqn+sac") & (runs["env"] == "Goal-v0") & (runs["seed"] == 3)]
+    method, env, seed = runs["method"], runs["env"], runs["seed"]
+    one = runs[(method == "hybrid-dqn-sac") & (env == "Goal-v0") & (seed == 3)]
     c = curves[curves["run_id"] == one["run_id"].iloc[0]]
     spec = next(
         s for s in sweep["specs"]["b"] if s["algo"] == "hybrid" and s["seed"] == 3
@@ -374,8 +377,8 @@ def test_mean_std_tables_by_hand(sweep: dict, env: str, metric: str, column: str
     cells = {(r[0], header[j]): r[j] for r in grid[1:] for j in range(1, len(header))}
     assert baselines is not None
     base_cells = {r[0]: r[1] for r in baselines[1:]}
-    assert set(cells) == {LABELS[m] for m in groups if "+" in m}
-    assert set(base_cells) == {LABELS[m] for m in groups if "+" not in m}
+    assert set(cells) == {LABELS[m] for m in groups if m.startswith("hybrid-")}
+    assert set(base_cells) == {LABELS[m] for m in groups if not m.startswith("hybrid-")}
     for method, g in groups.items():
         _check_cell({**cells, **base_cells}[LABELS[method]], g[column])
     if env == "Platform-v0":
@@ -590,16 +593,16 @@ def test_top_k_selection(sweep: dict) -> None:
     with pytest.warns(report.ReportWarning):
         runs = report.load_runs([sweep["a"]])
     groups = _expected_groups(sweep["specs"], "Platform-v0")
-    pair_means = {m: np.mean(g["best"]) for m, g in groups.items() if "+" in m}
+    pair_means = {m: np.mean(g["best"]) for m, g in groups.items() if m.startswith("hybrid-")}
     top2 = sorted(pair_means, key=lambda m: -pair_means[m])[:2]
-    assert report._top_methods(runs, 2) == [*top2, "pdqn", "mpdqn", "qpamdp"]
+    assert report.curves._top_methods(runs, 2) == [*top2, "pdqn", "mpdqn", "qpamdp"]
 
 
 def test_display_names() -> None:
-    assert report.method_label("hybrid", "qrdqn", "crossq") == "QR-DQN–CrossQ"
-    assert report.method_label("paddpg") == "PA-DDPG"
-    assert report.method_label("hybrid", "foo", "tqc") == "FOO–TQC"
-    assert report.display_name("mpdqn") == "MP-DQN"
+    assert methods.method_display("hybrid", "qrdqn", "crossq") == "QR-DQN–CrossQ"
+    assert methods.method_display("paddpg") == "PA-DDPG"
+    assert methods.method_display("hybrid", "foo", "tqc") == "FOO–TQC"
+    assert methods.display_name("mpdqn") == "MP-DQN"
     assert report.env_slug("ALE/Pong v5") == "ale-pong-v5"
 
 

@@ -4,6 +4,9 @@ from __future__ import annotations
 
 import gymnasium as gym
 
+#: The paper's benchmark domains, in its order (reports list them first).
+BENCHMARKS = ("Platform-v0", "Goal-v0")
+
 
 def register_envs() -> None:
     """Register the benchmark environments (idempotent)."""
@@ -20,3 +23,15 @@ def register_envs() -> None:
         gym.register(id="Goal-v0", entry_point="pamdp.envs.goal:GoalEnv")
     if "PamdpBandit-v0" not in registered:
         gym.register(id="PamdpBandit-v0", entry_point="pamdp.envs.bandit:ContextualBanditEnv")
+
+
+def success_name(env_id: str) -> str | None:
+    """What an environment calls the rate of its ``info["is_success"]`` (Goal-v0:
+    ``"P(goal)"``), read from its class's ``metadata["success_name"]`` without making it;
+    ``None`` if it does not say or ``env_id`` is not registered."""
+    try:
+        creator = gym.envs.registration.load_env_creator(gym.spec(env_id).entry_point)
+    except (gym.error.Error, ImportError, AttributeError, ValueError):
+        return None
+    name = getattr(creator, "metadata", {}).get("success_name")
+    return name if isinstance(name, str) else None

@@ -271,7 +271,12 @@ class GoalEnv(gym.Env):
     :param render_mode: ``None``, ``"human"`` or ``"rgb_array"``.
     """
 
-    metadata: ClassVar[dict[str, Any]] = {"render_modes": ["human", "rgb_array"], "render_fps": 120}
+    #: ``success_name``: what reports call the rate of ``info["is_success"]`` (a goal scored).
+    metadata: ClassVar[dict[str, Any]] = {
+        "render_modes": ["human", "rgb_array"],
+        "render_fps": 120,
+        "success_name": "P(goal)",
+    }
 
     def __init__(self, render_mode: str | None = None) -> None:
         self.render_mode = check_render_mode(render_mode, self.metadata["render_modes"])

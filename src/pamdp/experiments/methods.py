@@ -27,12 +27,12 @@ ALGORITHM_DISPLAY_NAMES: dict[str, str] = {
     "qrdqn": "QR-DQN",
     "ppo": "PPO",
     "a2c": "A2C",
-    "trpo": "TRPO",
     "sac": "SAC",
     "td3": "TD3",
     "ddpg": "DDPG",
     "tqc": "TQC",
     "crossq": "CrossQ",
+    "trpo": "TRPO",
 }
 
 
