@@ -3,7 +3,8 @@
 Each is constructed as ``Cls(env, seed=..., device=..., **hyperparameters)`` on the *plain*
 PAMDP environment; the published wrapper stack (state and parameter scaling, Goal's 17
 features, the frozen initial-parameter prior, reward scaling, the episode cap) is applied
-inside the agent and configured by the hyperparameters (see :mod:`pamdp.baselines.common`).
+inside the agent and configured by the hyperparameters (see
+:mod:`pamdp.baselines.common.preprocessing`).
 
 - :class:`PDQN`: Xiong et al. (2018), "Parametrized Deep Q-Networks Learning", arXiv:1810.06394.
 - :class:`MPDQN`: Bester, James & Konidaris (2019), "Multi-Pass Q-Networks for Deep
@@ -41,7 +42,8 @@ from typing import Any
 
 import numpy as np
 
-from pamdp.baselines.common import BaselineAgent, EnvSpec, OffPolicyAgent, make_env
+from pamdp.base import EnvSpec, make_env
+from pamdp.baselines.common import BaselineAgent, OffPolicyAgent
 from pamdp.baselines.paddpg import PADDPG, PADDPGConfig
 from pamdp.baselines.pdqn import MPDQN, PDQN, PDQNConfig
 from pamdp.baselines.qpamdp import QPAMDP, FourierBasis, QPAMDPConfig

@@ -25,8 +25,7 @@ import torch
 import torch.nn.functional as F
 from torch import nn
 
-from pamdp.baselines.common import (
-    OffPolicyAgent,
+from pamdp.baselines.common.layers import (
     clone_module,
     invert_gradients,
     linear,
@@ -34,6 +33,7 @@ from pamdp.baselines.common import (
     soft_update,
     trainable_pairs,
 )
+from pamdp.baselines.common.off_policy import OffPolicyAgent
 
 
 @dataclass(frozen=True)
@@ -66,7 +66,7 @@ class PADDPGConfig:
     #: σ of both actor heads (scores and parameters)
     actor_output_std: float = 1e-4
     critic_output_std: float = 1e-2
-    # --- what the agent sees (see pamdp.baselines.common)
+    # --- what the agent sees (see pamdp.baselines.common.preprocessing)
     scale_state: bool = True
     domain_features: bool = False
     reward_scale: float = 1.0

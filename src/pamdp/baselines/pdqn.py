@@ -16,7 +16,7 @@ step once ``t ≥ max(batch_size, learning_starts)``:
 1. ``y = r + γ(1 − d)·max_k Q'_k(s', x'(s'))`` (plain max, no double-Q);
 2. one Adam step on ``mean (Q_{k_b}(s_b, x_b) − y_b)²`` (stored parameters ``x_b``), clipped;
 3. with the *updated* Q-network, ``g = ∂/∂x mean_b Σ_k Q_k(s_b, x(s_b))`` (summed over all K
-   actions), inverting gradients (:func:`~pamdp.baselines.common.invert_gradients`) on ``g``,
+   actions), inverting gradients (:func:`~pamdp.baselines.common.layers.invert_gradients`) on ``g``,
    and one Adam step on the surrogate ``−Σ ĝ·x(s)`` for the parameter network, clipped;
 4. soft target updates with ``tau_q`` and ``tau_parameters``.
 """
@@ -31,8 +31,7 @@ import torch
 import torch.nn.functional as F
 from torch import nn
 
-from pamdp.baselines.common import (
-    OffPolicyAgent,
+from pamdp.baselines.common.layers import (
     clone_module,
     hard_update,
     invert_gradients,
@@ -41,6 +40,7 @@ from pamdp.baselines.common import (
     soft_update,
     trainable_pairs,
 )
+from pamdp.baselines.common.off_policy import OffPolicyAgent
 
 
 @dataclass(frozen=True)
@@ -78,7 +78,7 @@ class PDQNConfig:
     parameter_output_std: float = 1e-4
     #: MP-DQN's multi-pass Q-network (:class:`MPDQN` sets it)
     multipass: bool = False
-    # --- what the agent sees (see pamdp.baselines.common)
+    # --- what the agent sees (see pamdp.baselines.common.preprocessing)
     scale_state: bool = True
     domain_features: bool = False
     reward_scale: float = 1.0

@@ -36,7 +36,7 @@ from typing import Any
 import numpy as np
 import torch
 
-from pamdp.baselines.common import BaselineAgent
+from pamdp.baselines.common.base import BaselineAgent
 
 #: The largest basis built (features per action).
 MAX_BASIS_FEATURES = 200_000
@@ -91,7 +91,7 @@ class QPAMDPConfig:
     initial_episodes: int = 10_000
     parameter_updates: int = 180
     relearn_episodes: int = 1000
-    # --- what the agent sees (see pamdp.baselines.common); the reference runs unscaled
+    # --- what the agent sees (pamdp.baselines.common.preprocessing); the reference runs unscaled
     scale_state: bool = False
     #: act in ``[-1, 1]`` parameter units (the reference's ``--scale``) instead of env units
     scale_parameters: bool = False

@@ -1,33 +1,9 @@
-"""Shared machinery of the bespoke baselines: what the agent sees, the training loop with
-periodic evaluation, checkpoints, the replay buffer, Ornstein–Uhlenbeck noise, inverting
-gradients and target-network updates.
-
-**What the agent sees.** A baseline is always given the *plain* PAMDP environment (e.g.
-``gym.make("Goal-v0")``), the same one :meth:`BaselineAgent.predict` and
-:meth:`BaselineAgent.evaluate` act in. The published wrapper stack of the reference
-experiments (cycraig/MP-DQN) is applied inside the agent, explicitly and in this order:
-
-1. *domain features* (``domain_features=True``, Goal only): the 14 → 17 features of
-   :class:`pamdp.wrappers.goal_features.GoalObservationWrapper`;
-2. *state scaling* (``scale_state=True``): every observation dimension with finite bounds is
-   mapped affinely from its declared bounds to ``[-1, 1]``, ``s' = 2(s - low)/(high - low) - 1``
-   (no clipping);
-3. *parameter scaling* (deep agents always, Q-PAMDP with ``scale_parameters=True``): the agent
-   emits the flat parameter vector in ``[-1, 1]`` and the chosen action's slice is mapped to the
-   environment's bounds by :meth:`pamdp.ParameterLayout.to_env` (which clips to the bounds; the
-   benchmark environments clip too, so this equals the reference's unclipped mapping);
-4. *reward scaling* (``reward_scale``): the agent learns from ``reward_scale · r``; every logged
-   or evaluated return is unscaled;
-5. *episode cap* (``max_episode_steps``): a training episode is cut after this many decisions
-   and its last transition is stored as non-terminal (truncation).
-
-:meth:`BaselineAgent.preprocess` is step 1–2 and :attr:`BaselineAgent.agent_observation_space`
-its output space; ``agent.describe_inputs()`` prints the whole stack.
-"""
+"""``BaselineAgent``: what every bespoke baseline shares: the wrapper stack applied inside
+the agent (:mod:`~pamdp.baselines.common.preprocessing`), stepping the environment, the
+training loop with periodic evaluation, and checkpoints."""
 
 from __future__ import annotations
 
-import copy
 import dataclasses
 import io
 import math
@@ -35,13 +11,11 @@ import pickle
 from abc import ABC, abstractmethod
 from collections.abc import Callable, Sequence
 from pathlib import Path
-from typing import Any, ClassVar, Protocol, TypeVar
+from typing import Any, ClassVar, TypeVar
 
-import gymnasium as gym
 import numpy as np
 import torch
 from gymnasium import spaces
-from torch import nn
 
 from pamdp.base import (
     EnvSpec,
@@ -50,6 +24,12 @@ from pamdp.base import (
     make_env,
     make_progress_bar,
     positive_int,
+)
+from pamdp.baselines.common.layers import resolve_device
+from pamdp.baselines.common.preprocessing import (
+    ObservationPipeline,
+    SpacesOnlyEnv,
+    goal_features,
 )
 from pamdp.evaluation import Evaluation, PeriodicEvaluation
 from pamdp.save_util import (
@@ -82,307 +62,7 @@ CHECKPOINT = CheckpointFormat("baseline", "baseline.json", ("state.pt",), 1, _ME
 AgentT = TypeVar("AgentT", bound="BaselineAgent")
 
 
-class StackConfig(Protocol):
-    """The fields of every baseline configuration that define what the agent sees."""
-
-    scale_state: bool
-    domain_features: bool
-    reward_scale: float
-    max_episode_steps: int | None
-
-
-# --- environments and observations ----------------------------------------------------------
-def resolve_device(device: str | torch.device) -> torch.device:
-    """``"auto"`` is CUDA when available, else the CPU."""
-    if str(device) == "auto":
-        return torch.device("cuda" if torch.cuda.is_available() else "cpu")
-    return torch.device(device)
-
-
-def goal_features(env: gym.Env) -> gym.ObservationWrapper:
-    """The Goal 14 → 17 feature wrapper around ``env`` (used for its ``observation`` method
-    and ``observation_space``).
-
-    :raises ValueError: if ``env`` does not have the 14-dimensional Goal-v0 observations.
-    """
-    from pamdp.wrappers.goal_features import GoalObservationWrapper
-
-    try:
-        return GoalObservationWrapper(env)
-    except TypeError as e:
-        raise ValueError(
-            "domain_features=True adds the Goal-v0 keeper features and needs an environment "
-            f"with the plain 14-dimensional Goal-v0 observations ({e}). Use "
-            "domain_features=False for other environments."
-        ) from e
-
-
-class ObservationPipeline:
-    """Steps 1–2 of the stack: optional domain features, then optional ``[-1, 1]`` scaling.
-
-    :param raw_space: the environment's observation space (a flat, 1-D ``Box``).
-    :param features: a feature wrapper (its ``observation(obs)`` and ``observation_space``
-        are used) or ``None``.
-    :param scale: map every dimension with finite, non-degenerate bounds to ``[-1, 1]``.
-    """
-
-    def __init__(
-        self, raw_space: spaces.Box, features: gym.ObservationWrapper | None, scale: bool
-    ) -> None:
-        self.raw_space = raw_space
-        self.features = features
-        self.scale = scale
-        space = features.observation_space if features is not None else raw_space
-        low = np.asarray(space.low, np.float64)
-        high = np.asarray(space.high, np.float64)
-        self.feature_space = space
-        self._scaled = np.isfinite(low) & np.isfinite(high) & (high > low)
-        self._low = np.where(self._scaled, low, 0.0)
-        self._width = np.where(self._scaled, high - low, 1.0)
-        if scale:
-            out_low = np.where(self._scaled, -1.0, low).astype(np.float32)
-            out_high = np.where(self._scaled, 1.0, high).astype(np.float32)
-            self.space = spaces.Box(out_low, out_high, dtype=np.float32)
-        else:
-            self.space = spaces.Box(low.astype(np.float32), high.astype(np.float32))
-
-    @property
-    def dim(self) -> int:
-        return int(self.space.shape[0])
-
-    def __call__(self, observation: Any) -> np.ndarray:
-        """The agent's view of one observation ``(d,)`` or a batch ``(n, d)``, as float32."""
-        obs = np.asarray(observation, np.float64)
-        if obs.ndim == 2:
-            return np.stack([self(row) for row in obs]) if len(obs) else obs.astype(np.float32)
-        if self.features is not None:
-            obs = np.asarray(self.features.observation(obs), np.float64)
-        if self.scale:
-            obs = np.where(self._scaled, 2.0 * (obs - self._low) / self._width - 1.0, obs)
-        return obs.astype(np.float32)
-
-    def describe(self) -> str:
-        parts = [f"raw observation {self.raw_space.shape}"]
-        if self.features is not None:
-            parts.append(f"{type(self.features).__name__} -> {self.feature_space.shape}")
-        if self.scale:
-            parts.append(f"scaled to [-1, 1] ({int(self._scaled.sum())} dims)")
-        return " -> ".join(parts)
-
-
-class _SpacesOnlyEnv(gym.Env):
-    """Stands in for the environment of an agent loaded for prediction only."""
-
-    def __init__(self, observation_space: spaces.Space, action_space: spaces.Space) -> None:
-        self.observation_space = observation_space
-        self.action_space = action_space
-
-    def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None) -> Any:
-        raise RuntimeError("This agent was loaded without an environment; pass env= to load().")
-
-    def step(self, action: Any) -> Any:
-        raise RuntimeError("This agent was loaded without an environment; pass env= to load().")
-
-
-# --- building blocks ------------------------------------------------------------------------
-class ReplayBuffer:
-    """A FIFO ring buffer of transitions ``(s, k, a, r, s', terminated)``, sampled uniformly
-    with replacement from its current contents.
-
-    ``a`` is the continuous part the agent stores: P-DQN the full parameter vector, PA-DDPG the
-    action scores and the parameters.
-    """
-
-    def __init__(self, capacity: int, obs_dim: int, action_dim: int) -> None:
-        if capacity < 1:
-            raise ValueError(f"Replay capacity must be positive, got {capacity}.")
-        self.capacity = int(capacity)
-        self.obs = np.zeros((capacity, obs_dim), np.float32)
-        self.next_obs = np.zeros((capacity, obs_dim), np.float32)
-        self.discrete = np.zeros(capacity, np.int64)
-        self.actions = np.zeros((capacity, action_dim), np.float32)
-        self.rewards = np.zeros(capacity, np.float32)
-        self.terminated = np.zeros(capacity, np.float32)
-        self.position = 0
-        self.size = 0
-
-    def __len__(self) -> int:
-        return self.size
-
-    def add(
-        self,
-        obs: np.ndarray,
-        k: int,
-        action: np.ndarray,
-        reward: float,
-        next_obs: np.ndarray,
-        terminated: bool,
-    ) -> None:
-        i = self.position
-        self.obs[i], self.discrete[i], self.actions[i] = obs, k, action
-        self.rewards[i], self.next_obs[i], self.terminated[i] = reward, next_obs, terminated
-        self.position = (i + 1) % self.capacity
-        self.size = min(self.size + 1, self.capacity)
-
-    def sample(self, batch_size: int, rng: np.random.Generator) -> dict[str, np.ndarray]:
-        """``batch_size`` transitions drawn uniformly with replacement."""
-        if self.size == 0:
-            raise ValueError("Cannot sample from an empty replay buffer.")
-        idx = rng.integers(0, self.size, size=batch_size)
-        return {
-            "obs": self.obs[idx],
-            "discrete": self.discrete[idx],
-            "actions": self.actions[idx],
-            "rewards": self.rewards[idx],
-            "next_obs": self.next_obs[idx],
-            "terminated": self.terminated[idx],
-        }
-
-
-class OrnsteinUhlenbeckNoise:
-    """``X ← X + θ(μ − X) + σ·N(0, I)`` on every :meth:`sample`, starting at ``X = μ``.
-
-    As in the reference, the process is never reset, not even between episodes.
-    """
-
-    def __init__(self, dim: int, theta: float, sigma: float, mu: float = 0.0) -> None:
-        self.theta, self.sigma, self.mu = theta, sigma, mu
-        self.state = np.full(dim, mu, np.float64)
-
-    def sample(self, rng: np.random.Generator) -> np.ndarray:
-        self.state = (
-            self.state
-            + self.theta * (self.mu - self.state)
-            + self.sigma * rng.standard_normal(self.state.shape)
-        )
-        return self.state.copy()
-
-
-def invert_gradients(
-    grad: torch.Tensor, values: torch.Tensor, low: float = -1.0, high: float = 1.0
-) -> torch.Tensor:
-    """Hausknecht & Stone's (2016) inverting-gradients rule for bounded outputs.
-
-    For an ascent direction ``g`` on an output ``x`` bounded by ``[low, high]``, element-wise::
-
-        ĝ = g · (high − x)/(high − low)   if g > 0
-        ĝ = g · (x − low)/(high − low)    otherwise
-
-    The step shrinks as ``x`` approaches the bound it is pushed towards, and changes sign once
-    ``x`` is beyond it, which pushes ``x`` back inside.
-
-    :param grad: ``∂J/∂x`` (the ascent direction).
-    :param values: the outputs ``x`` (without exploration noise).
-    :return: the modified gradient (a new tensor).
-    """
-    width = high - low
-    return torch.where(grad > 0, grad * (high - values) / width, grad * (values - low) / width)
-
-
-def soft_update(
-    target: nn.Module | Sequence[torch.Tensor],
-    source: nn.Module | Sequence[torch.Tensor],
-    tau: float,
-) -> None:
-    """``θ' ← τ·θ + (1 − τ)·θ'`` for every trainable parameter (frozen ones are identical copies
-    and are left as they are).
-
-    :param target: the target network, or its trainable parameters from
-        :func:`trainable_pairs` (faster: no module traversal).
-    :param source: the online network, or its trainable parameters.
-    """
-    if isinstance(target, nn.Module) or isinstance(source, nn.Module):
-        target, source = trainable_pairs(target, source)  # type: ignore[arg-type]
-    target, source = list(target), list(source)
-    if target:
-        with torch.no_grad():
-            torch._foreach_lerp_(target, source, tau)
-
-
-def trainable_pairs(
-    target: nn.Module, source: nn.Module
-) -> tuple[list[torch.Tensor], list[torch.Tensor]]:
-    """The target's and the source's parameters that the source trains, in matching order."""
-    pairs = [
-        (t, s)
-        for t, s in zip(target.parameters(), source.parameters(), strict=True)
-        if s.requires_grad
-    ]
-    return [t for t, _ in pairs], [s for _, s in pairs]
-
-
-def hard_update(target: nn.Module, source: nn.Module) -> None:
-    """Make ``target`` an exact copy of ``source``."""
-    target.load_state_dict(source.state_dict())
-
-
-def epsilon_at(episodes_done: int, final: float, episodes: int) -> float:
-    """The reference's per-episode ε schedule: 1 in the first episode, then linear to ``final``
-    over ``episodes`` completed episodes, ``final`` afterwards."""
-    if episodes_done >= episodes:
-        return final
-    return 1.0 - (1.0 - final) * episodes_done / episodes
-
-
-def linear(
-    n_in: int, n_out: int, init: str, generator: torch.Generator, std: float | None = None
-) -> nn.Linear:
-    """A linear layer initialised from ``generator`` (the global torch RNG is not touched).
-
-    :param init: ``"kaiming"`` (weights N(0, 2/fan_in), bias 0), ``"normal"`` (weights
-        N(0, std²), bias 0) or ``"default"`` (PyTorch's nn.Linear default, U(±1/√fan_in) for
-        weights and bias).
-    """
-    layer = nn.utils.skip_init(nn.Linear, n_in, n_out)
-    with torch.no_grad():
-        if init == "kaiming":
-            nn.init.kaiming_normal_(layer.weight, nonlinearity="relu", generator=generator)
-            layer.bias.zero_()
-        elif init == "normal":
-            if std is None:
-                raise ValueError("init='normal' needs std.")
-            layer.weight.normal_(0.0, std, generator=generator)
-            layer.bias.zero_()
-        elif init == "default":
-            bound = 1.0 / math.sqrt(n_in) if n_in > 0 else 0.0
-            layer.weight.uniform_(-bound, bound, generator=generator)
-            layer.bias.uniform_(-bound, bound, generator=generator)
-        else:
-            raise ValueError(f"Unknown init {init!r}.")
-    return layer
-
-
-def passthrough_layer(
-    n_in: int,
-    n_out: int,
-    weights: Sequence[Sequence[float]] | None,
-    bias: Sequence[float] | None,
-) -> nn.Linear:
-    """The frozen linear prior ``s ↦ W·s + b`` added to the parameter output (zero if not
-    given). It gets no gradient, is never trained and is copied into the target network."""
-    layer = nn.utils.skip_init(nn.Linear, n_in, n_out)
-    with torch.no_grad():
-        layer.weight.zero_()
-        layer.bias.zero_()
-        if weights is not None:
-            w = torch.as_tensor(np.asarray(weights, np.float32))
-            if tuple(w.shape) != (n_out, n_in):
-                raise ValueError(
-                    f"initial_parameter_weights must have shape (P, obs_dim) = ({n_out}, {n_in})"
-                    f" in the agent's (scaled) units, got {tuple(w.shape)}."
-                )
-            layer.weight.copy_(w)
-        if bias is not None:
-            b = torch.as_tensor(np.asarray(bias, np.float32))
-            if tuple(b.shape) != (n_out,):
-                raise ValueError(
-                    f"initial_parameter_bias must have P = {n_out} entries, got {tuple(b.shape)}."
-                )
-            layer.bias.copy_(b)
-    layer.requires_grad_(False)
-    return layer
-
-
+# --- configuration --------------------------------------------------------------------------
 def as_tuples(value: Any) -> Any:
     """Nested sequences (lists from JSON or YAML, OmegaConf ``ListConfig``) as nested tuples."""
     if isinstance(value, Sequence) and not isinstance(value, str | bytes):
@@ -779,7 +459,7 @@ class BaselineAgent(PamdpAgent, ABC):
                 spaces.Box(layout.low[s].astype(np.float32), layout.high[s].astype(np.float32))
                 for s in layout.slices
             ]
-            env = _SpacesOnlyEnv(
+            env = SpacesOnlyEnv(
                 obs_space, spaces.Tuple((spaces.Discrete(layout.n_actions), spaces.Tuple(boxes)))
             )
         try:
@@ -814,100 +494,3 @@ class BaselineAgent(PamdpAgent, ABC):
 
     def __repr__(self) -> str:
         return f"{type(self).__name__}({self.layout.describe()}, {self.describe_inputs()})"
-
-
-# --- the off-policy loop of the deep agents ------------------------------------------------
-class OffPolicyAgent(BaselineAgent):
-    """The training loop shared by P-DQN, MP-DQN and PA-DDPG (cycraig/MP-DQN's run scripts).
-
-    Per episode: act on ``s_0``; then repeatedly step the environment, choose the next action
-    ``act(s')`` (before the update, as in the reference), store ``(s, k, a, r·scale, s', done)``,
-    do one update once ``t ≥ max(batch_size, learning_starts)``, and shift ``s ← s'``. ε is
-    updated after each episode (:func:`epsilon_at`). Exploration: ε-greedy on the discrete
-    choice; with OU noise on (the default) the parameters are kept and the chosen action's slice
-    of a never-reset OU process is added; with it off, ε-random actions get uniform parameters.
-    """
-
-    #: Attributes (networks, optimisers) whose ``state_dict`` a checkpoint holds.
-    persisted: ClassVar[tuple[str, ...]] = ()
-
-    def _state_tensors(self) -> dict[str, Any]:
-        return {name: getattr(self, name).state_dict() for name in self.persisted}
-
-    def _load_state_tensors(self, state: dict[str, Any]) -> None:
-        for name in self.persisted:
-            getattr(self, name).load_state_dict(state[name])
-
-    def _build_off_policy(self, stored_dim: int) -> None:
-        c = self.config
-        self.replay = ReplayBuffer(c.replay_capacity, self.pipeline.dim, stored_dim)
-        self.noise = OrnsteinUhlenbeckNoise(self.layout.dim, c.ou_theta, c.ou_sigma, c.ou_mu)
-        self.num_updates = 0
-        self._live: tuple[np.ndarray, int, np.ndarray, np.ndarray] | None = None
-
-    @property
-    def epsilon(self) -> float:
-        """The current ε of the discrete exploration."""
-        return epsilon_at(
-            self.num_episodes, self.config.epsilon_final, self.config.epsilon_episodes
-        )
-
-    @abstractmethod
-    def _act(self, obs: np.ndarray, explore: bool) -> tuple[int, np.ndarray, np.ndarray]:
-        """For one agent observation: ``(k, stored continuous vector, flat parameters)``."""
-
-    @abstractmethod
-    def _update(self) -> None:
-        """One gradient update from a replay minibatch."""
-
-    def _explore_parameters(self, k: int, params: np.ndarray) -> np.ndarray:
-        """Add the chosen action's slice of the OU process (every call advances it)."""
-        params = params.copy()
-        if self.config.ou_noise:
-            noise = self.noise.sample(self.rng)
-            s = self.layout.slices[k]
-            params[s] += noise[s]
-        return params
-
-    def _train(self, should_stop: Callable[[], bool]) -> None:
-        c = self.config
-        learning_starts = max(c.batch_size, c.learning_starts)
-        while not should_stop():
-            if self._live is None:
-                obs, _ = self._reset_env()
-                self._live = (obs, *self._act(obs, explore=True))
-            obs, k, stored, params = self._live
-            next_obs, reward, terminated, truncated, _ = self._env_step(k, params)
-            next_k, next_stored, next_params = self._act(next_obs, explore=True)
-            self.replay.add(obs, k, stored, reward * c.reward_scale, next_obs, terminated)
-            if self.num_timesteps >= learning_starts:
-                self._update()
-                self.num_updates += 1
-            if terminated or truncated:
-                self._live = None
-            else:
-                self._live = (next_obs, next_k, next_stored, next_params)
-
-    def _extra_meta(self) -> dict[str, Any]:
-        return {"num_updates": self.num_updates, "ou_state": self.noise.state.tolist()}
-
-    def _load_extra_meta(self, meta: dict[str, Any]) -> None:
-        self.num_updates = int(meta.get("num_updates", 0))
-        if "ou_state" in meta:
-            self.noise.state = np.asarray(meta["ou_state"], np.float64)
-
-    def _to_tensor(self, array: np.ndarray) -> torch.Tensor:
-        return torch.as_tensor(array, dtype=torch.float32, device=self.device)
-
-    def _batch(self) -> dict[str, torch.Tensor]:
-        batch = self.replay.sample(self.config.batch_size, self.rng)
-        out = {k: self._to_tensor(v) for k, v in batch.items() if k != "discrete"}
-        out["discrete"] = torch.as_tensor(batch["discrete"], device=self.device)
-        return out
-
-
-def clone_module(module: nn.Module) -> nn.Module:
-    """A target network: an exact, independent copy of ``module``."""
-    target = copy.deepcopy(module)
-    target.requires_grad_(False)
-    return target

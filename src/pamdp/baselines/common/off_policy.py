@@ -1,0 +1,103 @@
+"""The off-policy training loop shared by P-DQN, MP-DQN and PA-DDPG."""
+
+from __future__ import annotations
+
+from abc import abstractmethod
+from collections.abc import Callable
+from typing import Any, ClassVar
+
+import numpy as np
+import torch
+
+from pamdp.baselines.common.base import BaselineAgent
+from pamdp.baselines.common.buffers import ReplayBuffer
+from pamdp.baselines.common.noise import OrnsteinUhlenbeckNoise, epsilon_at
+
+
+class OffPolicyAgent(BaselineAgent):
+    """The training loop shared by P-DQN, MP-DQN and PA-DDPG (cycraig/MP-DQN's run scripts).
+
+    Per episode: act on ``s_0``; then repeatedly step the environment, choose the next action
+    ``act(s')`` (before the update, as in the reference), store ``(s, k, a, r·scale, s', done)``,
+    do one update once ``t ≥ max(batch_size, learning_starts)``, and shift ``s ← s'``. ε is
+    updated after each episode (:func:`epsilon_at`). Exploration: ε-greedy on the discrete
+    choice; with OU noise on (the default) the parameters are kept and the chosen action's slice
+    of a never-reset OU process is added; with it off, ε-random actions get uniform parameters.
+    """
+
+    #: Attributes (networks, optimisers) whose ``state_dict`` a checkpoint holds.
+    persisted: ClassVar[tuple[str, ...]] = ()
+
+    def _state_tensors(self) -> dict[str, Any]:
+        return {name: getattr(self, name).state_dict() for name in self.persisted}
+
+    def _load_state_tensors(self, state: dict[str, Any]) -> None:
+        for name in self.persisted:
+            getattr(self, name).load_state_dict(state[name])
+
+    def _build_off_policy(self, stored_dim: int) -> None:
+        c = self.config
+        self.replay = ReplayBuffer(c.replay_capacity, self.pipeline.dim, stored_dim)
+        self.noise = OrnsteinUhlenbeckNoise(self.layout.dim, c.ou_theta, c.ou_sigma, c.ou_mu)
+        self.num_updates = 0
+        self._live: tuple[np.ndarray, int, np.ndarray, np.ndarray] | None = None
+
+    @property
+    def epsilon(self) -> float:
+        """The current ε of the discrete exploration."""
+        return epsilon_at(
+            self.num_episodes, self.config.epsilon_final, self.config.epsilon_episodes
+        )
+
+    @abstractmethod
+    def _act(self, obs: np.ndarray, explore: bool) -> tuple[int, np.ndarray, np.ndarray]:
+        """For one agent observation: ``(k, stored continuous vector, flat parameters)``."""
+
+    @abstractmethod
+    def _update(self) -> None:
+        """One gradient update from a replay minibatch."""
+
+    def _explore_parameters(self, k: int, params: np.ndarray) -> np.ndarray:
+        """Add the chosen action's slice of the OU process (every call advances it)."""
+        params = params.copy()
+        if self.config.ou_noise:
+            noise = self.noise.sample(self.rng)
+            s = self.layout.slices[k]
+            params[s] += noise[s]
+        return params
+
+    def _train(self, should_stop: Callable[[], bool]) -> None:
+        c = self.config
+        learning_starts = max(c.batch_size, c.learning_starts)
+        while not should_stop():
+            if self._live is None:
+                obs, _ = self._reset_env()
+                self._live = (obs, *self._act(obs, explore=True))
+            obs, k, stored, params = self._live
+            next_obs, reward, terminated, truncated, _ = self._env_step(k, params)
+            next_k, next_stored, next_params = self._act(next_obs, explore=True)
+            self.replay.add(obs, k, stored, reward * c.reward_scale, next_obs, terminated)
+            if self.num_timesteps >= learning_starts:
+                self._update()
+                self.num_updates += 1
+            if terminated or truncated:
+                self._live = None
+            else:
+                self._live = (next_obs, next_k, next_stored, next_params)
+
+    def _extra_meta(self) -> dict[str, Any]:
+        return {"num_updates": self.num_updates, "ou_state": self.noise.state.tolist()}
+
+    def _load_extra_meta(self, meta: dict[str, Any]) -> None:
+        self.num_updates = int(meta.get("num_updates", 0))
+        if "ou_state" in meta:
+            self.noise.state = np.asarray(meta["ou_state"], np.float64)
+
+    def _to_tensor(self, array: np.ndarray) -> torch.Tensor:
+        return torch.as_tensor(array, dtype=torch.float32, device=self.device)
+
+    def _batch(self) -> dict[str, torch.Tensor]:
+        batch = self.replay.sample(self.config.batch_size, self.rng)
+        out = {k: self._to_tensor(v) for k, v in batch.items() if k != "discrete"}
+        out["discrete"] = torch.as_tensor(batch["discrete"], device=self.device)
+        return out
