@@ -40,7 +40,7 @@ from pamdp.baselines.common.off_policy import OffPolicyAgent
 class PADDPGConfig:
     """Hyperparameters of PA-DDPG.
 
-    The defaults are the reference's Platform settings (Table B of the baseline spec) without
+    The defaults are the reference's Platform settings (cycraig/MP-DQN's run script) without
     the initial parameter prior; see :func:`pamdp.baselines.published_hyperparameters`.
     """
 

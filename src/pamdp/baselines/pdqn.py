@@ -47,7 +47,7 @@ from pamdp.baselines.common.off_policy import OffPolicyAgent
 class PDQNConfig:
     """Hyperparameters of P-DQN / MP-DQN.
 
-    The defaults are the reference's Platform settings (Table A of the baseline spec) *without*
+    The defaults are the reference's Platform settings (cycraig/MP-DQN's run script) *without*
     the domain-specific pieces (no initial parameter prior); see
     :func:`pamdp.baselines.published_hyperparameters` for the exact per-domain settings.
     """

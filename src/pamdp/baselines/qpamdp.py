@@ -47,7 +47,7 @@ _PHASES = ("init", "enac", "relearn")
 class QPAMDPConfig:
     """Hyperparameters of Q-PAMDP.
 
-    The defaults are the reference's Platform settings (Table C of the baseline spec) without
+    The defaults are the reference's Platform settings (cycraig/MP-DQN's run script) without
     the domain-specific pieces: the Fourier basis is on *all* state variables (the Platform
     script uses ``basis_dims=(0, 1, 2, 3)``), the exploration is one ``v`` for every action and
     the parameter weights start at zero. See :func:`pamdp.baselines.published_hyperparameters`.

@@ -1,0 +1,209 @@
+"""The published hyperparameters of the baselines, as data.
+
+rl-zoo3's layout: per baseline, a ``"default"`` block and one block per environment id, merged
+in that order over the configuration dataclass's defaults (which are the reference's Platform
+settings without the domain-specific pieces). :func:`pamdp.baselines.published_hyperparameters`
+looks them up; a new baseline adds its blocks here.
+
+- :data:`REFERENCE`: cycraig/MP-DQN's run scripts (Bester, James & Konidaris 2019), the
+  reference implementation of P-DQN, MP-DQN and PA-DDPG, and of Masson's Q-PAMDP;
+- :data:`SARL`: ttollet/SARL's re-runs of P-DQN and Q-PAMDP (the source of the seed paper's
+  numbers), applied over :data:`REFERENCE`; episodes are capped at 500 decisions;
+- :data:`VANILLA`: what ``domain_specific=False`` removes.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+#: baseline -> block (``"default"`` or an environment id) -> keyword arguments.
+Table = dict[str, dict[str, dict[str, Any]]]
+
+# --- the frozen initial-parameter priors, in scaled units -----------------------------------
+#: Platform: W = 0, b = the native (3, 10, 400) mapped from [0, (30, 720, 430)] to [-1, 1].
+PLATFORM_PARAMETER_BIAS = (3.0 / 15.0 - 1.0, 10.0 / 360.0 - 1.0, 400.0 / 215.0 - 1.0)
+_SHOOT = (14.02 / 2 - 1.0) / (14.02 / 2)  # ±6.01 of ±7.01: 0.857346647646...
+
+
+def _goal_parameter_weights() -> tuple[tuple[float, ...], ...]:
+    """Goal's 4×17 prior: Masson's hand-coded kick-to rule in scaled units."""
+    w = np.zeros((4, 17))
+    w[0, 10], w[0, 14] = 0.5, 0.0625  # kick-to x ← ball x, keeper→ball dx
+    w[1, 11], w[1, 15] = 5.0 / 6.0, 1.0 / 9.0  # kick-to y ← ball y, dy (no effect, see Goal-v0)
+    return tuple(tuple(float(v) for v in row) for row in w)
+
+
+GOAL_PARAMETER_WEIGHTS = _goal_parameter_weights()
+GOAL_PARAMETER_BIAS = (-0.375, 0.0, _SHOOT, -_SHOOT)
+
+#: Q-PAMDP's initial W in native units (Masson's code, as run by cycraig/MP-DQN), per action.
+QPAMDP_PLATFORM_WEIGHTS = tuple(((b,) + (0.0,) * 9,) for b in (3.0, 10.0, 400.0))
+QPAMDP_GOAL_WEIGHTS = (
+    ((2.5, 1.0, 0.0, 50.0 / 40.0, 0.0), (0.0, 0.0, 1.0 - 5.0 / 30.0, 0.0, 50.0 / 30.0)),
+    ((14.02 / 2 - 1.0, 0.0),),
+    ((-(14.02 / 2 - 1.0), 0.0),),
+)
+
+# --- what the deep agents share per domain ---------------------------------------------------
+_DEEP_PLATFORM: dict[str, Any] = {"initial_parameter_bias": PLATFORM_PARAMETER_BIAS}
+_DEEP_GOAL: dict[str, Any] = {
+    "domain_features": True,
+    "initial_parameter_weights": GOAL_PARAMETER_WEIGHTS,
+    "initial_parameter_bias": GOAL_PARAMETER_BIAS,
+    "reward_scale": 1.0 / 50.0,
+    "max_episode_steps": 150,
+}
+_PDQN_GOAL: dict[str, Any] = {
+    "gamma": 0.95,
+    "replay_capacity": 20_000,
+    "learning_starts": 128,
+    "lr_parameters": 1e-5,
+    "clip_grad": 1.0,
+    "hidden_layers": (256,),
+    "q_output_std": 1e-5,
+    "parameter_output_std": 1e-5,
+}
+
+#: The reference settings (the dataclass defaults are their Platform settings).
+REFERENCE: Table = {
+    "pdqn": {
+        "default": {"multipass": False},
+        "Platform-v0": _DEEP_PLATFORM,
+        "Goal-v0": {**_DEEP_GOAL, **_PDQN_GOAL},
+    },
+    "mpdqn": {
+        "default": {"multipass": True},
+        "Platform-v0": _DEEP_PLATFORM,
+        "Goal-v0": {**_DEEP_GOAL, **_PDQN_GOAL},
+    },
+    "paddpg": {
+        "Platform-v0": _DEEP_PLATFORM,
+        "Goal-v0": {
+            **_DEEP_GOAL,
+            "gamma": 0.95,
+            "batch_size": 128,
+            "replay_capacity": 20_000,
+            "lr_critic": 1e-6,
+            "lr_actor": 1e-7,
+            "tau_actor": 1e-4,
+            "clip_grad": 1.0,
+            "hidden_layers": (128, 64),
+            "actor_output_std": 1e-2,
+        },
+    },
+    "qpamdp": {
+        "Platform-v0": {
+            "basis_dims": (0, 1, 2, 3),
+            "exploration": (0.1, 0.1, 0.01),
+            "initial_parameter_weights": QPAMDP_PLATFORM_WEIGHTS,
+        },
+        "Goal-v0": {
+            "sarsa_alpha": 0.01,
+            "adaptive_alpha": False,
+            "gamma": 0.9,
+            "frame_discount": False,
+            "trace_decay": 0.1,
+            "cooling": 1.0,
+            "basis_dims": (0, 1, 2, 5, 6, 9, 10, 11),
+            "basis_max_nonzero": 2,
+            "shrink_includes_pi": True,
+            "parameter_features": ((10, 11, 14, 15), (16,), (16,)),
+            "exploration": (0.01, 0.01, 0.01),
+            "initial_parameter_weights": QPAMDP_GOAL_WEIGHTS,
+            "enac_alpha": 0.1,
+            "normalize_gradient": True,
+            "baseline_state_index": 1,
+            "baseline_order": 2,
+            "initial_episodes": 4000,
+            "parameter_updates": 1000,
+            "relearn_episodes": 2000,
+            "domain_features": True,
+            "max_episode_steps": 150,
+        },
+    },
+}
+
+#: ttollet/SARL's re-run settings, over :data:`REFERENCE`.
+SARL: Table = {
+    "pdqn": {
+        "default": {
+            "gamma": 0.95,
+            "clip_grad": 1.0,
+            "replay_capacity": 20_000,
+            "learning_starts": 128,
+            "lr_q": 1e-3,
+            "lr_parameters": 1e-5,
+            "tau_q": 0.1,
+            "tau_parameters": 0.001,
+            "max_episode_steps": 500,
+            "initial_parameter_weights": None,  # the prior is commented out in SARL
+            "initial_parameter_bias": None,
+        },
+        "Platform-v0": {
+            "batch_size": 64,
+            "hidden_layers": (128,),
+            "parameter_output_std": 1e-4,
+            "epsilon_final": 0.01,
+        },
+        "Goal-v0": {
+            "batch_size": 128,
+            "hidden_layers": (256,),
+            "q_output_std": 1e-5,
+            "parameter_output_std": 1e-5,
+            "epsilon_final": 0.10,
+            "reward_scale": 1.0 / 50.0,
+            "domain_features": True,
+        },
+    },
+    "qpamdp": {
+        "default": {
+            "scale_state": True,
+            "scale_parameters": True,
+            "exploration": (1e-4,) * 3,
+            "max_episode_steps": 500,
+        },
+        "Platform-v0": {
+            "initial_episodes": 100,
+            "parameter_updates": 10,
+            "rollouts": 40,
+            "relearn_episodes": 50,
+            "enac_alpha": 0.01,
+            "sarsa_alpha": 0.1,
+            "cooling": 0.996,
+            "initial_parameter_weights": tuple(
+                ((b,) + (0.0,) * 9,) for b in PLATFORM_PARAMETER_BIAS
+            ),
+        },
+        "Goal-v0": {
+            "initial_episodes": 1000,
+            "parameter_updates": 100,
+            "rollouts": 40,
+            "relearn_episodes": 2000,
+            "enac_alpha": 0.06,
+            "normalize_gradient": True,
+            "parameter_features": ((10, 11, 14, 15), (16, 0, 0, 0), (16, 0, 0, 0)),
+            "initial_parameter_weights": None,  # defined but never applied in SARL
+        },
+    },
+}
+
+#: The pieces that ``domain_specific=False`` removes, per baseline.
+VANILLA: dict[str, dict[str, Any]] = {
+    "pdqn": {
+        "domain_features": False,
+        "initial_parameter_weights": None,
+        "initial_parameter_bias": None,
+    },
+    "qpamdp": {
+        "domain_features": False,
+        "initial_parameter_weights": None,
+        "parameter_features": None,
+    },
+}
+VANILLA["mpdqn"] = VANILLA["paddpg"] = VANILLA["pdqn"]
+
+#: The hyperparameter sets ``published_hyperparameters(preset=...)`` knows, each applied over
+#: the ones before it.
+PRESETS: dict[str, tuple[Table, ...]] = {"reference": (REFERENCE,), "sarl": (REFERENCE, SARL)}
