@@ -6,13 +6,13 @@
 #   pamdp train -m discrete=dqn,ppo continuous=sac,td3 seed='range(5)'
 #   pamdp train -m +experiment=paper_platform            # the paper's whole grid
 #
-# Every top-level key is checked against the schema `TrainConfig` (pamdp.experiments.train):
+# Every top-level key is checked against the schema `TrainConfig` (pamdp.experiments.config):
 # unknown keys and ill-typed values are rejected before anything runs.
 defaults:
   - train_schema
   - env: platform
   - algo: hybrid
-  # PPO-SAC with its tuned preset: the pair that solves Platform fastest here (README, Results).
+  # The default pair, PPO-SAC, with its tuned preset (how the pairs compare: README, Results).
   - discrete: ppo
   - continuous: sac
   # -m runs jobs in local processes, one per core (hydra.launcher.n_jobs=N for fewer).
@@ -36,7 +36,7 @@ total_timesteps: null
 # budget is split.
 cycle_steps: null
 # Which partner explores while the other agent learns: discrete (the default), both (the
-# paper's protocol) or none (both greedy; the pair tends to lock in). null: the preset's.
+# paper's protocol) or none (both greedy). null: the preset's.
 partner_exploration: null
 # Probability that the discrete partner picks k uniformly at random while the continuous agent
 # learns (a floor under its own exploration): a number or lin_<p> (a linear decay from p to 0

@@ -1,5 +1,5 @@
 # @package _global_
-# A short run to try the pipeline end to end (seconds for PPO-PPO, about 90 s for SAC pairs):
+# A short run (8192 PAMDP steps) to try the pipeline end to end:
 #   pamdp train +experiment=quick [env=goal] [discrete=dqn continuous=sac]
 name: quick
 total_timesteps: 8192
