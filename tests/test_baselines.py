@@ -17,6 +17,7 @@ import torch
 from torch import nn
 
 import pamdp  # noqa: F401  (registers the environments)
+from conftest import BANDIT, small_baseline
 from pamdp.baselines import (
     BASELINES,
     GOAL_PARAMETER_BIAS,
@@ -27,7 +28,6 @@ from pamdp.baselines import (
     QPAMDP,
     BaselineAgent,
     FourierBasis,
-    load_baseline,
     make_baseline,
     published_hyperparameters,
 )
@@ -41,11 +41,7 @@ from pamdp.baselines.common import (
     soft_update,
 )
 from pamdp.baselines.pdqn import action_masks, multipass_q_values
-from pamdp.evaluation import EVAL_COLUMNS
 
-torch.set_num_threads(1)
-
-BANDIT = "PamdpBandit-v0"
 OPTIMAL = 2.25
 RANDOM = 0.64
 #: settings for fast learning on the 3-step bandit (its episodes are 3 decisions long)
@@ -60,15 +56,6 @@ FAST_QPAMDP = {
     "enac_alpha": 1.0,
     "normalize_gradient": True,
 }
-SMALL_QPAMDP = {**FAST_QPAMDP, "initial_episodes": 20, "parameter_updates": 2, "rollouts": 5}
-
-
-def small_agent(algo: str, seed: int = 0, **overrides: Any) -> BaselineAgent:
-    """An agent on the bandit with small networks, for mechanics tests."""
-    if algo == "qpamdp":
-        return QPAMDP(BANDIT, seed=seed, **{**SMALL_QPAMDP, **overrides})
-    small = {"hidden_layers": (16,), "batch_size": 16, "learning_starts": 16}
-    return BASELINES[algo](BANDIT, seed=seed, **{**small, **overrides})
 
 
 # --- building blocks -----------------------------------------------------------------------
@@ -108,7 +95,7 @@ def test_soft_and_hard_target_updates() -> None:
 
 
 def test_pdqn_update_moves_targets_by_tau() -> None:
-    agent = small_agent("pdqn", tau_q=0.25, tau_parameters=0.5)
+    agent = small_baseline("pdqn", tau_q=0.25, tau_parameters=0.5)
     agent.learn(total_timesteps=20)  # fills the buffer past learning_starts
     q_before = [p.clone() for p in agent.q_target.parameters()]
     x_before = [p.clone() for p in agent.parameter_target.parameters()]
@@ -170,7 +157,7 @@ def _q_of(agent: PDQN, state: torch.Tensor, params: torch.Tensor) -> torch.Tenso
 
 
 def test_multipass_q_is_independent_of_other_actions_parameters() -> None:
-    mp, sp = small_agent("mpdqn"), small_agent("pdqn")
+    mp, sp = small_baseline("mpdqn"), small_baseline("pdqn")
     assert mp.config.multipass and not sp.config.multipass
     state = torch.tensor([[0.3, -0.7, 0.5]])
     params = torch.tensor([[0.2, -0.4]])  # action 0: index 0, action 1: index 1, action 2: none
@@ -195,7 +182,7 @@ def test_multipass_q_is_independent_of_other_actions_parameters() -> None:
 
 
 def test_multipass_equals_explicit_passes() -> None:
-    agent = small_agent("mpdqn")
+    agent = small_baseline("mpdqn")
     state = torch.randn(4, 3, generator=torch.Generator().manual_seed(0))
     params = torch.randn(4, 2, generator=torch.Generator().manual_seed(1))
     masks = action_masks(agent.layout.slices, 2)
@@ -229,7 +216,7 @@ def test_fourier_basis_hand_values() -> None:
 
 
 def test_sarsa_lambda_update_by_hand() -> None:
-    agent = small_agent(
+    agent = small_baseline(
         "qpamdp",
         basis_order=1,
         basis_dims=(0,),
@@ -255,7 +242,7 @@ def test_sarsa_lambda_update_by_hand() -> None:
     np.testing.assert_allclose(agent.weights, [[0.5275, 0.01375], [0.05, 0.975], [0.0, 0.0]])
 
     # adaptive α: b = −e_k·(φ/h) + γ e_k'·(φ'/h) = −1.25 < 0 → α = min(1, 1/1.25) = 0.8
-    adaptive = small_agent(
+    adaptive = small_baseline(
         "qpamdp",
         basis_order=1,
         basis_dims=(0,),
@@ -272,7 +259,7 @@ def test_sarsa_lambda_update_by_hand() -> None:
 
 
 def test_qpamdp_log_gradient_and_enac_shapes() -> None:
-    agent = small_agent("qpamdp", exploration=(0.5, 0.25, 0.1))
+    agent = small_baseline("qpamdp", exploration=(0.5, 0.25, 0.1))
     state = np.array([0.2, -0.4, 0.0], np.float32)
     agent.parameter_weights[0][:] = [[1.0, 2.0, 0.0, 0.0]]
     phi = np.array([1.0, 0.2, -0.4, 0.0])
@@ -336,73 +323,13 @@ def test_goal_stack_and_prior() -> None:
 
 
 # --- API: predict, save/load, seeding, bad input ---------------------------------------------
-@pytest.mark.parametrize("algo", ["pdqn", "mpdqn", "paddpg", "qpamdp"])
-def test_save_load_round_trip(algo: str, tmp_path: Path) -> None:
-    agent = small_agent(algo)
-    agent.learn(total_timesteps=60)
-    obs = np.random.default_rng(0).uniform(-1, 1, (8, 3)).astype(np.float32)
-    before = agent.predict(obs)[0]
-    agent.save(tmp_path / "agent")
-    for loaded in (
-        type(agent).load(tmp_path / "agent.zip"),
-        load_baseline(str(tmp_path / "agent.zip"), BANDIT),
-    ):
-        assert type(loaded) is type(agent) and loaded.num_timesteps == agent.num_timesteps
-        after = loaded.predict(obs)[0]
-        for (k1, p1), (k2, p2) in zip(before, after):
-            assert k1 == k2
-            for a, b in zip(p1, p2):
-                np.testing.assert_array_equal(a, b)
-    single = agent.predict(obs[0])[0]
-    assert isinstance(single[0], int) and len(single[1]) == 3
-    assert gym.make(BANDIT).action_space.contains(single)
-    loaded = type(agent).load(tmp_path / "agent.zip", BANDIT)
-    loaded.learn(total_timesteps=10)  # continues training
-    if algo == "qpamdp":  # the budget is checked after whole episodes / eNAC updates
-        assert loaded.num_timesteps >= agent.num_timesteps + 10
-    else:
-        assert loaded.num_timesteps == agent.num_timesteps + 10
-
-
-def test_dotted_names_are_separate_checkpoints(tmp_path: Path) -> None:
-    first, second = small_agent("pdqn"), small_agent("pdqn")
-    second.learn(total_timesteps=20)
-    first.save(tmp_path / "run_lr1e-3.seed0")
-    second.save(tmp_path / "run_lr1e-3.seed1")
-    assert sorted(p.name for p in tmp_path.iterdir()) == [
-        "run_lr1e-3.seed0.zip", "run_lr1e-3.seed1.zip"]
-    assert PDQN.load(tmp_path / "run_lr1e-3.seed0").num_timesteps == 0
-    assert PDQN.load(tmp_path / "run_lr1e-3.seed1.zip").num_timesteps == 20
-
-
-def test_load_rejects_corrupted_and_foreign_files(tmp_path: Path) -> None:
-    garbage = tmp_path / "garbage.zip"
-    garbage.write_bytes(b"not a zip file at all")
-    with pytest.raises(ValueError, match=r"garbage\.zip"):
-        PDQN.load(garbage)
-    agent = small_agent("pdqn")
-    agent.save(tmp_path / "good.zip")
-    truncated = tmp_path / "truncated.zip"
-    truncated.write_bytes((tmp_path / "good.zip").read_bytes()[:200])
-    with pytest.raises(ValueError, match=r"truncated\.zip"):
-        PDQN.load(truncated)
-    broken = tmp_path / "broken.zip"
-    with zipfile.ZipFile(tmp_path / "good.zip") as src, zipfile.ZipFile(broken, "w") as dst:
-        dst.writestr("baseline.json", src.read("baseline.json"))
-        dst.writestr("state.pt", b"\x00" * 64)
-    with pytest.raises(ValueError, match=r"broken\.zip"):
-        PDQN.load(broken)
-    other = tmp_path / "other.zip"
-    with zipfile.ZipFile(other, "w") as dst:
-        dst.writestr("something.txt", "hello")
-    with pytest.raises(ValueError, match=r"other\.zip"):
-        PDQN.load(other)
+def test_the_base_class_loads_any_baseline_and_another_baseline_refuses(tmp_path: Path) -> None:
+    """``BaselineAgent.load`` reads the class from the file; another baseline's class refuses it
+    (the rest of the checkpoint contract: tests/test_agent_contract.py)."""
+    small_baseline("pdqn").save(tmp_path / "good.zip")
+    assert isinstance(BaselineAgent.load(tmp_path / "good.zip"), PDQN)
     with pytest.raises(ValueError, match="PADDPG"):
         PADDPG.load(tmp_path / "good.zip")
-    with pytest.raises(ValueError, match=r"missing\.zip"):
-        PDQN.load(tmp_path / "missing.zip")
-    with pytest.raises(ValueError, match="trained on"):
-        PDQN.load(tmp_path / "good.zip", "Platform-v0")
 
 
 @pytest.mark.parametrize(
@@ -420,30 +347,13 @@ def test_load_rejects_corrupted_and_foreign_files(tmp_path: Path) -> None:
 def test_hand_edited_metadata_gives_a_value_error_naming_the_key(
     tmp_path: Path, edit: Any, message: str
 ) -> None:
-    small_agent("pdqn").save(tmp_path / "good.zip")
+    small_baseline("pdqn").save(tmp_path / "good.zip")
     edited = tmp_path / "edited.zip"
     with zipfile.ZipFile(tmp_path / "good.zip") as src, zipfile.ZipFile(edited, "w") as dst:
         dst.writestr("baseline.json", json.dumps(edit(json.loads(src.read("baseline.json")))))
         dst.writestr("state.pt", src.read("state.pt"))
     with pytest.raises(ValueError, match=re.escape(message)):
         PDQN.load(edited)
-
-
-@pytest.mark.parametrize(
-    ("observation", "message"),
-    [
-        ([0.1, np.nan, 0.0], "non-finite value (nan at entry 1)"),
-        (np.zeros((0, 3)), "the batch of observations is empty"),
-        ([0.1, 0.2], "expected an observation of shape (3,)"),
-    ],
-    ids=["nan", "empty", "shape"],
-)
-@pytest.mark.parametrize("algo", ["pdqn", "qpamdp"])
-def test_predict_refuses_bad_observations_clearly(
-    algo: str, observation: Any, message: str
-) -> None:
-    with pytest.raises(ValueError, match=re.escape(message)):
-        small_agent(algo).predict(observation)
 
 
 def test_non_pamdp_env_and_bad_hyperparameters() -> None:
@@ -456,68 +366,19 @@ def test_non_pamdp_env_and_bad_hyperparameters() -> None:
     with pytest.raises(ValueError, match="multi-pass"):
         MPDQN(BANDIT, multipass=False)
     with pytest.raises(ValueError, match="total_timesteps"):
-        small_agent("pdqn").learn()
+        small_baseline("pdqn").learn()
 
 
-@pytest.mark.parametrize("algo", ["pdqn", "paddpg", "qpamdp"])
-def test_nan_from_the_model_raises(algo: str) -> None:
-    agent = small_agent(algo)
-    obs = np.zeros(3, np.float32)
-    if algo == "qpamdp":
-        agent.weights[:] = np.nan
-    else:
-        net = agent.parameter_net if algo == "pdqn" else agent.actor
-        with torch.no_grad():
-            for p in net.parameters():
-                p.fill_(float("nan"))
-    with pytest.raises(ValueError, match="non-finite"):
-        agent.predict(obs)
-    with pytest.raises(ValueError, match="non-finite"):
-        agent.learn(total_timesteps=5)
-
-
-@pytest.mark.parametrize("algo", ["mpdqn", "paddpg", "qpamdp"])
-def test_same_seed_same_run(algo: str) -> None:
-    runs = []
-    for seed in (7, 7, 8):
-        agent = small_agent(algo, seed=seed)
-        agent.learn(total_timesteps=90)
-        obs = np.random.default_rng(1).uniform(-1, 1, (5, 3)).astype(np.float32)
-        params = np.stack([np.concatenate(p) for _, p in agent.predict(obs)[0]])
-        runs.append((agent.episode_returns, params))
-    assert runs[0][0] == runs[1][0]
-    np.testing.assert_array_equal(runs[0][1], runs[1][1])
-    assert runs[0][0] != runs[2][0] or not np.array_equal(runs[0][1], runs[2][1])
-
-
-def test_learn_writes_eval_csv_best_model_and_stops_on_callback(tmp_path: Path) -> None:
-    agent = small_agent("pdqn")
-    agent.learn(
-        total_timesteps=90,
-        eval_env=BANDIT,
-        eval_freq=30,
-        n_eval_episodes=3,
-        eval_log_path=tmp_path,
-    )
-    lines = (tmp_path / "eval.csv").read_text().splitlines()
-    assert lines[0].split(",") == list(EVAL_COLUMNS)
-    assert [int(line.split(",")[0]) for line in lines[1:]] == [0, 30, 60, 90]
-    assert (tmp_path / "best_model.zip").exists()
-    assert isinstance(BaselineAgent.load(tmp_path / "best_model.zip"), PDQN)
-    calls: list[int] = []
-    agent.learn(
-        total_timesteps=1000,
-        eval_env=BANDIT,
-        eval_freq=30,
-        callback=lambda a, t, e: calls.append(t) or len(calls) < 2,
-    )
-    assert len(calls) == 2 and agent.num_timesteps == 120
+def test_an_episode_budget_ends_after_whole_episodes() -> None:
+    agent = small_baseline("pdqn")
+    agent.learn(total_timesteps=90)
+    episodes = agent.num_episodes
     agent.learn(total_episodes=4)
-    assert agent.episode_lengths[-1] == 3
+    assert agent.num_episodes == episodes + 4 and agent.episode_lengths[-1] == 3
 
 
 def test_episode_cap_truncates_as_non_terminal() -> None:
-    agent = small_agent("pdqn", max_episode_steps=2)
+    agent = small_baseline("pdqn", max_episode_steps=2)
     agent.learn(total_timesteps=20)
     assert set(agent.episode_lengths) == {2}
     assert not np.any(agent.replay.terminated[: len(agent.replay)])

@@ -10,9 +10,8 @@ import numpy as np
 import pytest
 
 import pamdp
+from conftest import BANDIT
 from pamdp.envs.bandit import ContextualBanditEnv
-
-BANDIT = "PamdpBandit-v0"
 
 
 def states(n: int, seed: int = 0) -> np.ndarray:

@@ -3,37 +3,20 @@
 from __future__ import annotations
 
 import importlib.util
-import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
 import pytest
 
+from conftest import pamdp_cli
 from pamdp.experiments import enjoy
 
 
 def trained_run(root: Path, *overrides: str) -> Path:
     run_dir = root / "run"
-    result = subprocess.run(
-        [
-            sys.executable,
-            "-m",
-            "pamdp.cli",
-            "train",
-            "discrete=dqn",
-            "continuous=sac",
-            "eval_freq=100",
-            "n_eval_episodes=3",
-            "torch_threads=1",
-            *overrides,
-            f"hydra.run.dir={run_dir}",
-        ],
-        cwd=root,
-        capture_output=True,
-        text=True,
-        timeout=180,
-        check=False,
+    result = pamdp_cli(
+        "train", "discrete=dqn", "continuous=sac", "eval_freq=100", "n_eval_episodes=3",
+        "torch_threads=1", *overrides, f"hydra.run.dir={run_dir}", cwd=root,
     )
     assert result.returncode == 0, result.stderr
     return run_dir

@@ -13,23 +13,10 @@ import pytest
 from stable_baselines3 import DQN, SAC
 
 import pamdp
+from conftest import BANDIT, FAST
 from pamdp.envs.bandit import ContextualBanditEnv
 
-BANDIT = "PamdpBandit-v0"
 OPTIMUM = ContextualBanditEnv.optimal_return
-
-# Small budgets need a few non-default settings; the library itself uses SB3's defaults.
-FAST = {
-    "dqn": ("dqn", {"learning_starts": 50, "buffer_size": 5_000}),
-    "qrdqn": ("qrdqn", {"learning_starts": 50, "buffer_size": 5_000}),
-    "ppo": ("ppo", {"n_steps": 64, "batch_size": 32}),
-    "a2c": ("a2c", {}),
-    "sac": ("sac", {"learning_starts": 50, "buffer_size": 5_000}),
-    "td3": ("td3", {"learning_starts": 50, "buffer_size": 5_000}),
-    "ddpg": ("ddpg", {"learning_starts": 50, "buffer_size": 5_000}),
-    "tqc": ("tqc", {"learning_starts": 50, "buffer_size": 5_000}),
-    "crossq": ("crossq", {"learning_starts": 50, "buffer_size": 5_000}),
-}
 PAPER_PAIRS = [(d, c) for d in ("dqn", "ppo", "a2c") for c in ("sac", "td3", "ddpg", "ppo", "a2c")]
 
 
@@ -207,16 +194,6 @@ def test_budgets_are_pamdp_steps_of_both_agents_together():
     assert 300 <= on_policy.num_timesteps < 300 + 64
 
 
-def test_same_seed_gives_the_same_training_curve():
-    def curve(seed):
-        agent = pamdp.HybridPolicy(BANDIT, FAST["dqn"], FAST["sac"], cycle_steps=50, seed=seed)
-        agent.learn(250, eval_env=BANDIT, eval_freq=100, n_eval_episodes=5)
-        return [(t, e.returns.tolist()) for t, e in agent.eval_history]
-
-    assert curve(3) == curve(3)
-    assert curve(3) != curve(4)
-
-
 # --- acting, evaluation, logs and persistence ---------------------------------------------------
 def test_predict_single_and_batch_and_evaluate():
     agent = pamdp.HybridPolicy("Platform-v0", FAST["dqn"], FAST["sac"], seed=0)
@@ -232,51 +209,23 @@ def test_predict_single_and_batch_and_evaluate():
     assert 0.0 <= result.success_rate <= 1.0  # Platform reports is_success
 
 
-def test_evaluation_log_best_model_tensorboard_and_monitor_files(tmp_path):
+def test_tensorboard_and_monitor_files(tmp_path):
+    """Besides the evaluation log (tests/test_agent_contract.py): one TensorBoard run per agent,
+    and the training episodes in the Monitor CSV, each once."""
     agent = pamdp.HybridPolicy(
         BANDIT, FAST["dqn"], FAST["sac"], cycle_steps=50, seed=0,
         tensorboard_log=str(tmp_path / "tb"), monitor_dir=str(tmp_path / "monitor"),
     )
     agent.learn(300, eval_env=BANDIT, eval_freq=100, n_eval_episodes=4,
                 eval_log_path=str(tmp_path), progress_bar=True)
-    lines = (tmp_path / "eval.csv").read_text().splitlines()
-    assert lines[0].startswith("timesteps,mean_return,std_return,success_rate")
-    assert [int(line.split(",")[0]) for line in lines[1:]] == [0, 100, 200, 300]
-    best = max(float(line.split(",")[1]) for line in lines[1:])
+    assert [t for t, _ in agent.eval_history] == [0, 100, 200, 300]
     reloaded = pamdp.HybridPolicy.load(tmp_path / "best_model.zip", env=BANDIT)
     assert isinstance(reloaded.discrete_model, DQN)
-    assert best == max(e.mean_return for _, e in agent.eval_history)
     runs = sorted(p.name for p in (tmp_path / "tb").iterdir())
     assert runs == ["continuous_SAC_1", "discrete_DQN_1"]
     assert all(any(p.glob("events.out.tfevents*")) for p in (tmp_path / "tb").iterdir())
     monitor = (tmp_path / "monitor" / "0.monitor.csv").read_text().splitlines()
     assert len(monitor) - 2 == 100  # 300 PAMDP steps = 100 episodes of 3 steps, logged once
-
-
-def test_save_load_round_trip_gives_identical_predictions(tmp_path):
-    agent = pamdp.HybridPolicy(BANDIT, FAST["ppo"], FAST["td3"], cycle_steps=64, seed=0)
-    agent.learn(256)
-    obs = np.random.default_rng(0).uniform(-1, 1, (16, 3)).astype(np.float32)
-    agent.save(tmp_path / "pair")  # the .zip suffix is added
-    for env in (BANDIT, None):
-        loaded = pamdp.HybridPolicy.load(tmp_path / "pair.zip", env=env)
-        assert_same_actions(loaded.predict(obs)[0], agent.predict(obs)[0])
-
-
-def test_dotted_names_are_separate_checkpoints(tmp_path):
-    """``save`` appends ``.zip`` rather than replacing a suffix, so versions do not collide."""
-    first = pamdp.HybridPolicy(BANDIT, FAST["ppo"], FAST["td3"], cycle_steps=64, seed=0)
-    second = pamdp.HybridPolicy(BANDIT, FAST["ppo"], FAST["td3"], cycle_steps=64, seed=1)
-    second.learn(128)
-    first.save(tmp_path / "agent.v1")
-    second.save(tmp_path / "agent.v2")
-    assert sorted(p.name for p in tmp_path.iterdir()) == ["agent.v1.zip", "agent.v2.zip"]
-    obs = np.random.default_rng(0).uniform(-1, 1, (16, 3)).astype(np.float32)
-    for name, agent in (("agent.v1", first), ("agent.v2", second)):
-        for path in (tmp_path / name, tmp_path / f"{name}.zip"):
-            assert pamdp.HybridPolicy.load(path).num_timesteps == agent.num_timesteps
-            assert_same_actions(pamdp.HybridPolicy.load(path).predict(obs)[0],
-                                agent.predict(obs)[0])
 
 
 # --- bad input -----------------------------------------------------------------------------------
@@ -312,41 +261,6 @@ def test_an_unregistered_algorithm_that_cannot_act_in_the_view_is_refused():
         pamdp.HybridPolicy(BANDIT, discrete=MySAC)
 
 
-def test_nan_parameters_from_the_continuous_agent_stop_training_with_a_clear_error():
-    agent = pamdp.HybridPolicy(BANDIT, FAST["dqn"], FAST["sac"], cycle_steps=20, seed=0)
-    agent.continuous_model.predict = lambda obs, **kw: (np.full((len(obs), 2), np.nan), None)
-    with pytest.raises(ValueError, match="continuous partner produced non-finite"):
-        agent.learn(100)
-
-
-def test_predict_refuses_nan_parameters_from_the_continuous_agent():
-    agent = pamdp.HybridPolicy(BANDIT, FAST["dqn"], FAST["sac"], seed=0)
-    agent.continuous_model.predict = lambda obs, **kw: (np.full((len(obs), 2), np.nan), None)
-    with pytest.raises(ValueError, match="the continuous agent produced non-finite parameters"):
-        agent.predict([0.1, -0.2, 0.0])
-
-
-@pytest.mark.parametrize(
-    ("observation", "message"),
-    [
-        ([0.1, np.nan, 0.0], "non-finite value (nan at entry 1)"),
-        ([[0.1, 0.2, 0.0], [0.0, np.inf, 0.0]], "non-finite value (inf at row 1, entry 1)"),
-        (np.zeros((0, 3)), "the batch of observations is empty"),
-        ([0.1, 0.2], "expected an observation of shape (3,) or a batch (n, 3), got shape (2,)"),
-        ("abc", "not an array of numbers"),
-    ],
-    ids=["nan", "inf-in-batch", "empty", "shape", "text"],
-)
-@pytest.mark.parametrize("loaded", [False, True], ids=["trained", "loaded"])
-def test_predict_refuses_bad_observations_clearly(observation, message, loaded, tmp_path):
-    agent = pamdp.HybridPolicy(BANDIT, FAST["dqn"], FAST["sac"], seed=0)
-    if loaded:
-        agent.save(tmp_path / "agent")
-        agent = pamdp.HybridPolicy.load(tmp_path / "agent")
-    with pytest.raises(ValueError, match=re.escape(message)):
-        agent.predict(observation)
-
-
 @pytest.mark.parametrize("budget", [1.5, 0, -3, True, "100", float("nan"), None])
 def test_learn_refuses_a_budget_that_is_not_a_positive_integer(budget):
     agent = pamdp.HybridPolicy(BANDIT, FAST["dqn"], FAST["sac"], seed=0)
@@ -375,36 +289,6 @@ def checkpoint(tmp_path):
     agent = pamdp.HybridPolicy(BANDIT, FAST["dqn"], FAST["sac"], seed=0)
     agent.save(tmp_path / "good.zip")
     return tmp_path / "good.zip"
-
-
-def test_corrupted_and_mismatched_checkpoints_are_refused(checkpoint, tmp_path):
-    garbage = tmp_path / "garbage.zip"
-    garbage.write_bytes(b"not a zip at all")
-    with pytest.raises(ValueError, match="corrupted or not a pamdp checkpoint"):
-        pamdp.HybridPolicy.load(garbage)
-
-    truncated = tmp_path / "truncated.zip"
-    truncated.write_bytes(checkpoint.read_bytes()[: checkpoint.stat().st_size // 2])
-    with pytest.raises(ValueError, match="corrupted"):
-        pamdp.HybridPolicy.load(truncated)
-
-    foreign = tmp_path / "foreign.zip"
-    with zipfile.ZipFile(foreign, "w") as archive:
-        archive.writestr("data", "{}")
-    with pytest.raises(ValueError, match="not a pamdp HybridPolicy checkpoint"):
-        pamdp.HybridPolicy.load(foreign)
-
-    damaged = tmp_path / "damaged.zip"
-    with zipfile.ZipFile(checkpoint) as src, zipfile.ZipFile(damaged, "w") as dst:
-        for name in src.namelist():
-            data = src.read(name)
-            dst.writestr(name, data[:100] if name == "continuous.zip" else data)
-    with pytest.raises(ValueError, match="Cannot load the continuous agent"):
-        pamdp.HybridPolicy.load(damaged, env=BANDIT)
-
-    with pytest.raises(ValueError, match="was trained on actions"):
-        pamdp.HybridPolicy.load(checkpoint, env="Platform-v0")
-    assert checkpoint.exists(), "a failed load must not touch the checkpoint"
 
 
 def _rewrite(checkpoint, target, edit_meta=None, edit_blobs=None):

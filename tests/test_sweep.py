@@ -5,10 +5,11 @@ from __future__ import annotations
 
 import json
 import subprocess
-import sys
 from pathlib import Path
 
 import pytest
+
+from conftest import pamdp_cli
 
 #: Tiny bandit runs of DQN and (unless a test sweeps it) SAC: a couple of seconds each.
 TINY = [
@@ -24,22 +25,9 @@ TINY = [
 def pamdp_multirun(
     *args: str, sweep_dir: Path, timeout: float = 300
 ) -> subprocess.CompletedProcess:
-    return subprocess.run(
-        [
-            sys.executable,
-            "-m",
-            "pamdp.cli",
-            "train",
-            "-m",
-            *TINY,
-            *args,
-            f"hydra.sweep.dir={sweep_dir}",
-        ],
-        cwd=sweep_dir.parent,
-        capture_output=True,
-        text=True,
-        timeout=timeout,
-        check=False,
+    return pamdp_cli(
+        "train", "-m", *TINY, *args, f"hydra.sweep.dir={sweep_dir}",
+        cwd=sweep_dir.parent, timeout=timeout,
     )
 
 
@@ -146,12 +134,11 @@ def test_every_configuration_of_a_sweep_gets_its_own_directory(tmp_path: Path) -
     """Sweeping an SB3 keyword: each value its own run directory, its own error, and the
     summary counts what happened (simultaneous jobs)."""
     sweep_dir = tmp_path / "sweep"
-    result = subprocess.run(
-        [sys.executable, "-m", "pamdp.cli", "train", "-m", "env=bandit", "discrete=ppo",
-         "continuous=ppo", "total_timesteps=256", "eval_freq=128", "n_eval_episodes=3",
-         "torch_threads=1", "+discrete.kwargs.n_steps=64,-4", "hydra.launcher.n_jobs=2",
-         f"hydra.sweep.dir={sweep_dir}"],
-        cwd=tmp_path, capture_output=True, text=True, timeout=300, check=False,
+    result = pamdp_cli(
+        "train", "-m", "env=bandit", "discrete=ppo", "continuous=ppo", "total_timesteps=256",
+        "eval_freq=128", "n_eval_episodes=3", "torch_threads=1",
+        "+discrete.kwargs.n_steps=64,-4", "hydra.launcher.n_jobs=2",
+        f"hydra.sweep.dir={sweep_dir}", cwd=tmp_path, timeout=300,
     )
     assert result.returncode == 1
     runs = summaries(sweep_dir)

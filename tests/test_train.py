@@ -18,6 +18,7 @@ from typing import Any
 import pytest
 from omegaconf import OmegaConf
 
+from conftest import pamdp_cli
 from pamdp import HybridPolicy, cli
 from pamdp.evaluation import EVAL_COLUMNS
 from pamdp.experiments import config, methods, rundir, train
@@ -54,15 +55,8 @@ TINY = [
 
 
 def pamdp_train(*args: str, cwd: Path, timeout: float = 180) -> subprocess.CompletedProcess:
-    """``python -m pamdp.cli train ARGS`` in a fresh process."""
-    return subprocess.run(
-        [sys.executable, "-m", "pamdp.cli", "train", *args],
-        cwd=cwd,
-        capture_output=True,
-        text=True,
-        timeout=timeout,
-        check=False,
-    )
+    """``pamdp train ARGS`` in a fresh process."""
+    return pamdp_cli("train", *args, cwd=cwd, timeout=timeout)
 
 
 def eval_rows(run_dir: Path) -> list[dict[str, str]]:

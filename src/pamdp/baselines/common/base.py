@@ -462,13 +462,19 @@ class BaselineAgent(PamdpAgent, ABC):
             env = SpacesOnlyEnv(
                 obs_space, spaces.Tuple((spaces.Discrete(layout.n_actions), spaces.Tuple(boxes)))
             )
+        else:  # before building the agent, whose configuration may not fit another problem
+            env = make_env(env)
+            check_same_problem(
+                path,
+                layout,
+                check_pamdp_action_space(env.action_space),
+                obs_space.shape,
+                env.observation_space.shape,
+            )
         try:
             agent = target(env, seed=meta.get("seed"), device=device, verbose=verbose, **config)
         except TypeError as e:
             raise ValueError(f"{path} has an invalid configuration: {e}") from e
-        check_same_problem(
-            path, layout, agent.layout, obs_space.shape, agent.observation_space.shape
-        )
         try:
             state = torch.load(
                 io.BytesIO(blobs["state.pt"]), map_location=agent.device, weights_only=True
