@@ -64,6 +64,17 @@ def eval_rows(run_dir: Path) -> list[dict[str, str]]:
         return list(csv.DictReader(f))
 
 
+def wait_for_checkpoint(process: subprocess.Popen, run_dir: Path, steps: int) -> None:
+    """Wait (up to 2 minutes) until the run's checkpoint covers ``steps`` PAMDP steps."""
+    deadline = time.monotonic() + 120
+    while time.monotonic() < deadline and process.poll() is None:
+        meta = rundir.read_json(run_dir / "checkpoint.json")
+        if meta is not None and meta["num_timesteps"] >= steps:
+            return
+        time.sleep(0.05)
+    pytest.fail(f"no checkpoint after {steps} steps")
+
+
 def snapshot(directory: Path) -> dict[str, bytes | None]:
     """Every file (its bytes) and directory (``None``) under ``directory``."""
     return {
@@ -259,14 +270,7 @@ def test_a_killed_run_resumes_from_its_checkpoint(tmp_path: Path) -> None:
         stderr=subprocess.DEVNULL,
     )
     try:
-        deadline = time.monotonic() + 120
-        while time.monotonic() < deadline and process.poll() is None:
-            meta = rundir.read_json(run_dir / "checkpoint.json")
-            if meta is not None and meta["num_timesteps"] >= 250:
-                break
-            time.sleep(0.05)
-        else:
-            pytest.fail("no checkpoint after 250 steps")
+        wait_for_checkpoint(process, run_dir, 250)
         os.kill(process.pid, signal.SIGKILL)
     finally:
         process.wait()
@@ -324,14 +328,7 @@ def test_ctrl_c_ends_with_one_line_and_an_interrupted_run_that_resumes(tmp_path:
         text=True,
     )
     try:
-        deadline = time.monotonic() + 120
-        while time.monotonic() < deadline and process.poll() is None:
-            meta = rundir.read_json(run_dir / "checkpoint.json")
-            if meta is not None and meta["num_timesteps"] >= 250:
-                break
-            time.sleep(0.05)
-        else:
-            pytest.fail("no checkpoint after 250 steps")
+        wait_for_checkpoint(process, run_dir, 250)
         os.kill(process.pid, signal.SIGINT)
         _, stderr = process.communicate(timeout=60)
     finally:
