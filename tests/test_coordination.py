@@ -10,9 +10,8 @@ import numpy as np
 import pytest
 
 import pamdp
+from conftest import BANDIT
 from pamdp.envs.bandit import ContextualBanditEnv
-
-BANDIT = "PamdpBandit-v0"
 
 
 def states(n: int, seed: int = 0) -> np.ndarray:
@@ -28,7 +27,7 @@ def chosen_ks(agent: pamdp.HybridPolicy, obs: np.ndarray, repeats: int = 20) -> 
 def parameters(agent: pamdp.HybridPolicy, obs: np.ndarray, repeats: int = 5) -> np.ndarray:
     """The continuous partner's parameters for each (state, k = 0), asked ``repeats`` times."""
     partner = agent.views["discrete"].partner
-    enhanced = pamdp.wrappers.views.with_action(obs, np.zeros(len(obs), np.int64), 3)
+    enhanced = pamdp.hybrid.views.with_action(obs, np.zeros(len(obs), np.int64), 3)
     return np.stack([np.asarray(partner(enhanced)) for _ in range(repeats)])
 
 
