@@ -236,8 +236,16 @@ def fingerprint(cfg: DictConfig) -> dict[str, Any]:
     return {k: v for k, v in config.items() if k not in RESUMABLE_CHANGES}
 
 
+#: The configuration keys that say which run it is, in the order a difference is reported.
+IDENTITY_KEYS = ("env.id", "algo.name", "discrete.name", "continuous.name", "seed")
+
+
 def differences(old: Mapping[str, Any], new: Mapping[str, Any], prefix: str = "") -> list[str]:
-    """``key: old there, new here`` for every key whose value differs, nested keys dotted."""
+    """``key: old there, new here`` for every key whose value differs, nested keys dotted.
+
+    What identifies a run comes first (:data:`IDENTITY_KEYS`), then shallow keys before nested
+    ones: a message that shows only the first few names the difference that matters most.
+    """
     found = []
     for key in sorted(set(old) | set(new), key=str):
         a, b = old.get(key, "<unset>"), new.get(key, "<unset>")
@@ -245,4 +253,9 @@ def differences(old: Mapping[str, Any], new: Mapping[str, Any], prefix: str = ""
             found += differences(a, b, f"{prefix}{key}.")
         elif a != b:
             found.append(f"{prefix}{key}: {a!r} there, {b!r} here")
-    return found
+    def rank(change: str) -> tuple[int, int]:
+        key = change.partition(":")[0]
+        identity = IDENTITY_KEYS.index(key) if key in IDENTITY_KEYS else len(IDENTITY_KEYS)
+        return identity, key.count(".")
+
+    return sorted(found, key=rank)
