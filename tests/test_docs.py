@@ -10,6 +10,8 @@ import pytest
 MODULES = [
     "pamdp.spaces",
     "pamdp.envs.bandit",
+    "pamdp.envs.contract",
+    "pamdp.envs.moving",
     "pamdp.wrappers.adapters",
     "pamdp.wrappers.decomposed",
     "pamdp.wrappers.views",

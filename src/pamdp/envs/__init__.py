@@ -18,5 +18,10 @@ def register_envs() -> None:
     if "Goal-v0" not in registered:
         # No max_episode_steps: Goal ends itself on its 100th step (see GoalEnv).
         gym.register(id="Goal-v0", entry_point="pamdp.envs.goal:GoalEnv")
+    # No max_episode_steps: a TimeLimit of 200 would cut the original's 201st (time-out) step.
+    if "Moving-v0" not in registered:
+        gym.register(id="Moving-v0", entry_point="pamdp.envs.moving:MovingEnv")
+    if "Sliding-v0" not in registered:
+        gym.register(id="Sliding-v0", entry_point="pamdp.envs.moving:SlidingEnv")
     if "PamdpBandit-v0" not in registered:
         gym.register(id="PamdpBandit-v0", entry_point="pamdp.envs.bandit:ContextualBanditEnv")

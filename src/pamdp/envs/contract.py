@@ -1,0 +1,78 @@
+"""What every pamdp environment agrees on: when ``step`` may be called, how the action index
+``k`` is read, and which parameter shapes are accepted.
+
+- ``step`` before the first ``reset`` and ``step`` after an episode ended (``terminated``)
+  raise the same :class:`gymnasium.error.ResetNeeded` in every environment
+  (:func:`step_refused`).
+- ``k`` is an integer (Python or NumPy) in ``[0, K)``; a ``bool`` or a float is refused with a
+  :class:`TypeError`, an integer out of range with a :class:`ValueError`
+  (:func:`action_index`).
+- A parameter whose ``Box`` has shape ``(1,)`` may also be given as a scalar
+  (:func:`parameter_shape_ok`).
+
+>>> action_index(2, ("run", "hop", "leap"), "(k, params)")
+2
+>>> action_index(True, ("run", "hop", "leap"), "(k, params)")
+Traceback (most recent call last):
+...
+TypeError: The action index k must be an int in {0, 1, 2}; got True of type bool. ...
+"""
+
+from __future__ import annotations
+
+import operator
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+from gymnasium.error import ResetNeeded
+
+#: Episode states of an environment: never reset, in an episode, the episode has ended.
+NOT_STARTED, RUNNING, ENDED = 0, 1, 2
+
+
+def step_refused(env_id: str, status: int) -> ResetNeeded:
+    """The error for a ``step`` in state ``status`` (:data:`NOT_STARTED` or :data:`ENDED`).
+
+    :param env_id: the environment's id, named in the message.
+    :param status: why the step is refused.
+    """
+    if status == NOT_STARTED:
+        return ResetNeeded(f"{env_id}: step() was called before reset(); call reset() first.")
+    return ResetNeeded(
+        f"{env_id}: step() was called after the episode ended (terminated=True); call reset() "
+        "to start a new episode."
+    )
+
+
+def action_index(k: Any, names: Sequence[str], expected: str) -> int:
+    """``k`` as an ``int`` in ``[0, len(names))``.
+
+    :param k: the action index given to ``step``.
+    :param names: the names of the discrete actions, for the message.
+    :param expected: a description of a valid action, appended to the message.
+    :raises TypeError: if ``k`` is a ``bool`` or not an integer.
+    :raises ValueError: if ``k`` is out of range.
+    """
+    if type(k) is not int:
+        try:
+            if isinstance(k, (bool, np.bool_)):
+                raise TypeError
+            k = operator.index(k)
+        except TypeError:
+            choices = ", ".join(str(i) for i in range(len(names)))
+            raise TypeError(
+                f"The action index k must be an int in {{{choices}}}; got {k!r} of type "
+                f"{type(k).__name__}. Expected {expected}."
+            ) from None
+    if not 0 <= k < len(names):
+        choices = ", ".join(f"{i}: {name}" for i, name in enumerate(names))
+        raise ValueError(
+            f"The action index k must be in {{{choices}}}; got {k}. Expected {expected}."
+        )
+    return k
+
+
+def parameter_shape_ok(shape: tuple[int, ...], box_shape: tuple[int, ...]) -> bool:
+    """Whether a parameter of ``shape`` fits a ``Box`` of ``box_shape`` (a scalar fits ``(1,)``)."""
+    return shape == box_shape or (shape == () and box_shape == (1,))
