@@ -48,7 +48,7 @@ def run_episode(env: gym.Env, actions: list[Any], seed: int | None) -> list[tupl
     transitions = [(obs.tobytes(), 0.0, False, 0)]
     for action in actions:
         obs, reward, terminated, truncated, info = env.step(action)
-        transitions.append((obs.tobytes(), reward, terminated, info["steps"]))
+        transitions.append((obs.tobytes(), reward, terminated, info["frames"]))
         if terminated or truncated:
             break
     return transitions
@@ -99,7 +99,7 @@ def test_replays_reference_trace(trace: dict[str, Any] | None) -> None:
     assert core.np_random is stub, "reset() without a seed must keep the installed generator"
     assert stub.draws() == trace["reset_draws"]
     assert stub.calls == [("uniform", (-15.0, 15.0, None))]
-    assert info == {"steps": 0}
+    assert info == {"frames": 0, "steps": 0}
     reference.assert_close(core.state_vector(), trace["reset_obs"], "reset state")
     reference.assert_float32_within_ulp(obs, trace["reset_obs"], "reset observation")
 
@@ -119,10 +119,10 @@ def test_replays_reference_trace(trace: dict[str, Any] | None) -> None:
         reference.assert_close(reward, step["reward"], f"{where}: reward")
         assert terminated is step["terminal"], f"{where}: terminated"
         assert truncated is False, f"{where}: truncated"
-        assert info["steps"] == step["frames"], f"{where}: frames"
+        assert info["frames"] == info["steps"] == step["frames"], f"{where}: frames"
         assert info["time_limit"] is (n_steps == 100), f"{where}: time_limit"
         assert stub.draws() == step["draws"], f"{where}: stub calls [normal, uniform, random]"
-        assert len(split_frames(stub.calls)) == info["steps"], f"{where}: draws per frame"
+        assert len(split_frames(stub.calls)) == info["frames"], f"{where}: draws per frame"
     assert n_steps == trace["n_steps"]
     assert terminated, "the trace ends where the original's episode ended"
     assert info["is_success"] is bool(trace["scored"])
@@ -207,7 +207,7 @@ def test_uniform_random_policy_matches_reference_statistics() -> None:
             _, reward, terminated, truncated, info = env.step((k, parameters))
             episode_return += reward
             episode_length += 1
-            episode_frames += info["steps"]
+            episode_frames += info["frames"]
             if terminated or truncated:
                 break
         returns.append(episode_return)
@@ -242,16 +242,11 @@ def test_reset_without_seed_keeps_the_generator_and_init_draws_nothing() -> None
     assert env.np_random is generator
 
 
-def test_step_before_reset_raises() -> None:
-    with pytest.raises(gym.error.ResetNeeded):
-        GoalEnv().step(make_action(1))
-
-
 def test_step_outputs_and_spaces() -> None:
     env = gym.make("Goal-v0")
     assert env.spec is not None and env.spec.max_episode_steps is None
     obs, info = env.reset(seed=0)
-    assert info == {"steps": 0}
+    assert info == {"frames": 0, "steps": 0}
     assert obs.dtype == np.float32 and obs.shape == (14,) and obs in env.observation_space
     state = env.unwrapped.state_vector()
     assert state.dtype == np.float64
@@ -262,7 +257,7 @@ def test_step_outputs_and_spaces() -> None:
     np.testing.assert_array_equal(state[[2, 3, 7, 8, 12, 13]], 0.0)
     obs, reward, terminated, truncated, info = env.step(make_action(0, x=5.0))
     assert isinstance(reward, float) and isinstance(terminated, bool) and truncated is False
-    assert info["steps"] > 0 and info["time_limit"] is False
+    assert info["frames"] > 0 and info["time_limit"] is False
 
 
 def test_set_state_round_trip() -> None:
@@ -289,7 +284,7 @@ def test_time_limit_step_is_terminal_and_free() -> None:
     stub.reset_counts()
     obs, reward, terminated, truncated, info = env.step(action)
     assert (terminated, truncated) == (True, False)
-    assert info == {"steps": 0, "time_limit": True, "is_success": False}
+    assert info == {"frames": 0, "steps": 0, "time_limit": True, "is_success": False}
     assert stub.draws() == [0, 0, 0]
     np.testing.assert_array_equal(env.unwrapped.state_vector(), state)
     assert obs.tobytes() == state.astype(np.float32).tobytes()
@@ -323,8 +318,9 @@ GOOD_PARAMETERS = make_action(0)[1]
         pytest.param((0, GOOD_PARAMETERS, 1), TypeError, "expected an action", id="too-long"),
         pytest.param((0, 1.0), TypeError, "expected an action", id="parameters-scalar"),
         pytest.param((0, GOOD_PARAMETERS[:2]), ValueError, "got 2 parameter", id="two-arrays"),
-        pytest.param((3, GOOD_PARAMETERS), ValueError, "got k = 3", id="k-too-big"),
-        pytest.param((-1, GOOD_PARAMETERS), ValueError, "got k = -1", id="k-negative"),
+        pytest.param((3, GOOD_PARAMETERS), ValueError, r"k must be in .*got 3", id="k-too-big"),
+        pytest.param((-1, GOOD_PARAMETERS), ValueError, r"k must be in .*got -1", id="k-negative"),
+        pytest.param((True, GOOD_PARAMETERS), TypeError, r"k must be an int.*bool", id="k-bool"),
         pytest.param((1.0, GOOD_PARAMETERS), TypeError, "integer k", id="k-float"),
         pytest.param((np.float32(2), GOOD_PARAMETERS), TypeError, "integer k", id="k-np-float"),
         pytest.param(

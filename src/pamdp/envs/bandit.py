@@ -2,11 +2,28 @@
 
 from __future__ import annotations
 
+import math
 from typing import Any, ClassVar
 
 import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
+
+from pamdp.envs.contract import (
+    ENDED,
+    NOT_STARTED,
+    RUNNING,
+    action_index,
+    parameter_shape_ok,
+    step_refused,
+)
+
+ACTION_NAMES = ("aim-right", "aim-left", "pass")
+_SHAPES = ((1,), (1,), (0,))
+EXPECTED_ACTION = (
+    "(k, (p_right, p_left, p_pass)) with k an int in {0: aim-right, 1: aim-left, 2: pass}, "
+    "p_right and p_left of shape (1,) (or scalars) and p_pass of shape (0,)"
+)
 
 
 class ContextualBanditEnv(gym.Env):
@@ -25,7 +42,10 @@ class ContextualBanditEnv(gym.Env):
     either loses most of the reward. The optimal expected return is
     ``3 · E[(1 + |c_0|)/2] = 2.25`` (:attr:`optimal_return`); the uniform random policy gets
     about 0.67. The episode terminates after three steps. Randomness only comes from
-    ``self.np_random``.
+    ``self.np_random``. The info is empty: the bandit has no goal to succeed at and no time
+    limit beyond its fixed length. ``step`` before the first ``reset`` or after the third step
+    raises :class:`gymnasium.error.ResetNeeded`; a malformed action raises :class:`TypeError`
+    or :class:`ValueError`.
 
     A larger ``safe_reward`` makes the problem a coordination test: mid-range parameters earn
     about 0.25 a step with either aiming action, so with ``safe_reward=0.4`` *pass* looks best
@@ -34,6 +54,11 @@ class ContextualBanditEnv(gym.Env):
     optimum).
 
     :param safe_reward: the reward of *pass*, in ``[0, 1]``.
+    :param render_mode: ``None`` only (the bandit does not render); accepted so that
+        ``gym.make("PamdpBandit-v0", render_mode=None)`` works like for the other environments.
+    :raises TypeError: for any other ``render_mode`` (a ``TypeError``, as for an argument the
+        environment does not take, so that SB3's ``make_vec_env``, which first tries
+        ``render_mode="rgb_array"``, falls back to making it without one).
 
     Example::
 
@@ -49,7 +74,12 @@ class ContextualBanditEnv(gym.Env):
     horizon = 3
     optimal_return = 2.25
 
-    def __init__(self, safe_reward: float = 0.25) -> None:
+    def __init__(self, safe_reward: float = 0.25, render_mode: str | None = None) -> None:
+        if render_mode is not None:
+            raise TypeError(
+                f"PamdpBandit-v0 does not render: render_mode must be None, got {render_mode!r}."
+            )
+        self.render_mode = None
         if not 0.0 <= safe_reward <= 1.0:
             raise ValueError(f"safe_reward must be in [0, 1], got {safe_reward}.")
         self.safe_reward = float(safe_reward)
@@ -68,6 +98,7 @@ class ContextualBanditEnv(gym.Env):
         )
         self._context = np.zeros(2)
         self._t = 0
+        self._status = NOT_STARTED
 
     def _observation(self) -> np.ndarray:
         return np.array([*self._context, self._t / self.horizon], np.float32)
@@ -77,25 +108,60 @@ class ContextualBanditEnv(gym.Env):
     ) -> tuple[np.ndarray, dict[str, Any]]:
         super().reset(seed=seed)
         self._t = 0
+        self._status = RUNNING
         self._context = self.np_random.uniform(-1.0, 1.0, size=2)
         return self._observation(), {}
 
     def step(self, action: Any) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
-        k, params = action
-        k = int(k)
+        if self._status != RUNNING:
+            raise step_refused("PamdpBandit-v0", self._status)
+        k, value = self._parse_action(action)
         c0, c1 = self._context
         if k == 0:
-            u = (float(np.asarray(params[0]).reshape(-1)[0]) - 5.0) / 5.0
+            u = (value - 5.0) / 5.0
             reward = (1.0 + c0) / 2.0 * max(0.0, 1.0 - abs(u - c1))
         elif k == 1:
-            theta = float(np.asarray(params[1]).reshape(-1)[0])
-            reward = (1.0 - c0) / 2.0 * max(0.0, 1.0 - abs(theta + c1))
-        elif k == 2:
-            reward = self.safe_reward
+            reward = (1.0 - c0) / 2.0 * max(0.0, 1.0 - abs(value + c1))
         else:
-            raise ValueError(f"Action index must be 0, 1 or 2, got {k}.")
+            reward = self.safe_reward
         self._t += 1
         terminated = self._t >= self.horizon
-        if not terminated:
+        if terminated:
+            self._status = ENDED
+        else:
             self._context = self.np_random.uniform(-1.0, 1.0, size=2)
         return self._observation(), float(reward), terminated, False, {}
+
+    @staticmethod
+    def _parse_action(action: Any) -> tuple[int, float]:
+        """The action index and the chosen parameter (0.0 for *pass*), unclipped."""
+        try:
+            k, params = action
+            n = len(params)
+        except (TypeError, ValueError):
+            raise TypeError(
+                f"Expected a PamdpBandit-v0 action {EXPECTED_ACTION}; got {action!r}."
+            ) from None
+        k = action_index(k, ACTION_NAMES, EXPECTED_ACTION)
+        if n != 3:
+            raise ValueError(f"Expected 3 parameter arrays, {EXPECTED_ACTION}; got {n}.")
+        for i, (param, shape) in enumerate(zip(params, _SHAPES)):
+            if not parameter_shape_ok(np.shape(param), shape):
+                raise ValueError(
+                    f"The parameter of action {i} ({ACTION_NAMES[i]}) must have shape {shape}; "
+                    f"got shape {np.shape(param)}. Expected {EXPECTED_ACTION}."
+                )
+        if k == 2:
+            return k, 0.0
+        try:
+            value = float(np.asarray(params[k], np.float64).reshape(-1)[0])
+        except (TypeError, ValueError):
+            raise TypeError(
+                f"The parameter of action {k} ({ACTION_NAMES[k]}) must be a real number; "
+                f"got {params[k]!r}."
+            ) from None
+        if not math.isfinite(value):
+            raise ValueError(
+                f"The parameter of action {k} ({ACTION_NAMES[k]}) must be finite; got {value}."
+            )
+        return k, value

@@ -11,14 +11,20 @@ from __future__ import annotations
 
 import functools
 import math
-import operator
 from typing import Any, ClassVar
 
 import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
-from gymnasium.error import ResetNeeded
 
+from pamdp.envs.contract import (
+    ENDED,
+    NOT_STARTED,
+    RUNNING,
+    action_index,
+    parameter_shape_ok,
+    step_refused,
+)
 from pamdp.envs.rendering import check_render_mode
 
 # Entity configurations (the goalie uses the player's).
@@ -87,10 +93,13 @@ PARAMETER_HIGH = (
     np.array([HALF_GOAL_WIDTH]),
 )
 _PARAMETER_SHAPES = ((2,), (1,), (1,))
-_EXPECTED_ACTION = (
-    "expected an action (k, (kick_to[2], shoot_goal_left[1], shoot_goal_right[1])) "
-    "with an integer k in {0, 1, 2} and parameter arrays of shapes (2,), (1,), (1,)"
+_ACTION_NAMES = ("kick_to", "shoot_goal_left", "shoot_goal_right")
+_ACTION_FORM = (
+    "(k, (kick_to[2], shoot_goal_left[1], shoot_goal_right[1])) "
+    "with an integer k in {0, 1, 2} and parameter arrays of shapes (2,), (1,), (1,) "
+    "(the shots' parameters may be scalars)"
 )
+_EXPECTED_ACTION = f"expected an action {_ACTION_FORM}"
 
 # Rendering: 20 pixels per metre, y not flipped.
 PIXELS_PER_METRE = 20
@@ -183,7 +192,8 @@ class GoalEnv(gym.Env):
 
     ``Tuple(Discrete(3), Tuple(Box([0, -15], [40, 15]), Box([-7.01], [7.01]),
     Box([-7.01], [7.01])))``, all float32. An action is ``(k, (p0, p1, p2))``; only ``p_k`` is
-    read, converted to float64 and clipped to the float64 bounds.
+    read, converted to float64 and clipped to the float64 bounds. The shots' parameters may
+    also be scalars.
 
     - ``k = 0``, *kick-to* ``(x, y)``: dribble towards the ball (turn to face it, then dash) and
       kick it so that it would roll to the target, then wait until it is kickable again and
@@ -225,8 +235,10 @@ class GoalEnv(gym.Env):
     final outcome), not a truncation, so ``truncated`` is always ``False`` and
     ``info["time_limit"]`` is ``True`` on that step for users who prefer truncation semantics.
     ``info["is_success"]`` says whether the step scored (the ball is in the net).
-    ``info["steps"]`` is the number of frames simulated by the step (0 at reset and on the
-    time-limit step). Stepping on after the end continues the simulation, as in the original.
+    ``info["frames"]`` is the number of frames simulated by the step (0 at reset and on the
+    time-limit step); ``info["steps"]``, its earlier name, is kept as an alias. ``step`` before
+    the first ``reset``, or after a step that terminated, raises
+    :class:`gymnasium.error.ResetNeeded` (the original simulated on).
 
     .. rubric:: Quirks kept on purpose
 
@@ -253,10 +265,10 @@ class GoalEnv(gym.Env):
         >>> import pamdp  # registers Goal-v0
         >>> env = gym.make("Goal-v0")
         >>> obs, info = env.reset(seed=0)
-        >>> obs.shape, info["steps"]
+        >>> obs.shape, info["frames"]
         ((14,), 0)
         >>> obs, reward, terminated, truncated, info = env.step((1, ([0.0, 0.0], [6.0], [0.0])))
-        >>> terminated, truncated, info["steps"] > 0
+        >>> terminated, truncated, info["frames"] > 0
         (True, False, True)
         >>> env.close()
 
@@ -291,7 +303,8 @@ class GoalEnv(gym.Env):
                 ),
             )
         )
-        self._time = -1  # steps since reset; negative until the first reset
+        self._time = 0  # steps since reset
+        self._status = NOT_STARTED
         self._state = [0.0] * 14
         # Human rendering replays every frame: (player x, y, o, goalie x, y, o, ball x, y).
         self._snapshots: list[tuple[float, ...]] | None = [] if render_mode == "human" else None
@@ -305,6 +318,7 @@ class GoalEnv(gym.Env):
     ) -> tuple[np.ndarray, dict[str, Any]]:
         super().reset(seed=seed)
         self._time = 0
+        self._status = RUNNING
         y0 = float(self.np_random.uniform(-HALF_PITCH_WIDTH, HALF_PITCH_WIDTH))
         px, py = 0.0, y0
         po = _atan2(0.0 - py, GOAL_LINE_X - px)
@@ -318,14 +332,15 @@ class GoalEnv(gym.Env):
             self._snapshots.append((px, py, po, gx, gy, go, bx, by))
         if self.render_mode == "human":
             self.render()
-        return np.array(self._state, dtype=np.float32), {"steps": 0}
+        return np.array(self._state, dtype=np.float32), {"frames": 0, "steps": 0}
 
     def step(self, action: Any) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
-        if self._time < 0:
-            raise ResetNeeded("Call reset() before step().")
+        if self._status != RUNNING:
+            raise step_refused("Goal-v0", self._status)
         kick, target_x, target_y = self._parse_action(action)
         self._time += 1
         if self._time == MAX_TIME:
+            self._status = ENDED
             state = self._state
             reward = -goal_distance(state[10], state[11])
             return (
@@ -333,18 +348,20 @@ class GoalEnv(gym.Env):
                 reward,
                 True,
                 False,
-                {"steps": 0, "time_limit": True, "is_success": False},
+                {"frames": 0, "steps": 0, "time_limit": True, "is_success": False},
             )
         frames, reward, terminated = self._simulate(kick, target_x, target_y)
+        if terminated:
+            self._status = ENDED
         if self.render_mode == "human":
             self.render()
-        return (
-            np.array(self._state, dtype=np.float32),
-            reward,
-            terminated,
-            False,
-            {"steps": frames, "time_limit": False, "is_success": terminated and reward > 0.0},
-        )
+        info = {
+            "frames": frames,
+            "steps": frames,
+            "time_limit": False,
+            "is_success": terminated and reward > 0.0,
+        }
+        return np.array(self._state, dtype=np.float32), reward, terminated, False, info
 
     def render(self) -> np.ndarray | None:
         if self.render_mode is None:
@@ -400,19 +417,14 @@ class GoalEnv(gym.Env):
         """Validate an action and return (is kick-to, target x, target y) in float64."""
         try:
             k, parameters = action
-            k = operator.index(k)
+            n_parameters = len(parameters)
         except (TypeError, ValueError) as e:
             raise TypeError(f"{_EXPECTED_ACTION}; got {action!r}") from e
-        try:
-            n_parameters = len(parameters)
-        except TypeError as e:
-            raise TypeError(f"{_EXPECTED_ACTION}; got {action!r}") from e
+        k = action_index(k, _ACTION_NAMES, _ACTION_FORM)
         if n_parameters != 3:
             raise ValueError(f"{_EXPECTED_ACTION}; got {n_parameters} parameter arrays")
-        if not 0 <= k <= 2:
-            raise ValueError(f"{_EXPECTED_ACTION}; got k = {k}")
         for i in (0, 1, 2):
-            if i != k and np.shape(parameters[i]) != _PARAMETER_SHAPES[i]:
+            if i != k and not parameter_shape_ok(np.shape(parameters[i]), _PARAMETER_SHAPES[i]):
                 raise ValueError(
                     f"{_EXPECTED_ACTION}; parameter {i} has shape {np.shape(parameters[i])}"
                 )
@@ -420,9 +432,9 @@ class GoalEnv(gym.Env):
             chosen = np.asarray(parameters[k], dtype=np.float64)
         except (TypeError, ValueError) as e:
             raise TypeError(f"{_EXPECTED_ACTION}; parameter {k} is not numeric") from e
-        if chosen.shape != _PARAMETER_SHAPES[k]:
+        if not parameter_shape_ok(chosen.shape, _PARAMETER_SHAPES[k]):
             raise ValueError(f"{_EXPECTED_ACTION}; parameter {k} has shape {chosen.shape}")
-        values = chosen.tolist()
+        values = chosen.reshape(-1).tolist()
         if not all(map(math.isfinite, values)):
             raise ValueError(f"parameter {k} of the action must be finite, got {values}")
         if k == 0:

@@ -9,13 +9,20 @@ operations; only the observation is cast to float32.
 from __future__ import annotations
 
 import math
-import operator
 from typing import Any, ClassVar
 
 import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
+from pamdp.envs.contract import (
+    ENDED,
+    NOT_STARTED,
+    RUNNING,
+    action_index,
+    parameter_shape_ok,
+    step_refused,
+)
 from pamdp.envs.rendering import check_render_mode
 
 # Constants of the original. Every value is exact in float64; the derived ones are computed with
@@ -166,6 +173,9 @@ class PlatformEnv(gym.Env):
     **Info**: ``info["frames"]``, the number of simulator frames of the step (0 after reset);
     ``info["is_success"]``, whether the player has reached the right edge (the goal).
 
+    **Episodes**: ``step`` before the first ``reset``, or after a step that terminated, raises
+    :class:`gymnasium.error.ResetNeeded` (the original simulated on).
+
     **Randomness**: every draw goes through ``self.np_random.normal`` as in the original (two
     per frame, one more on a take-off frame); ``reset`` itself is deterministic.
 
@@ -219,6 +229,7 @@ class PlatformEnv(gym.Env):
         self._frame_history: list[tuple[float, float, float, float]] | None = (
             [] if render_mode == "human" else None
         )
+        self._status = NOT_STARTED
         self._set_initial_state()
 
     def _set_initial_state(self) -> None:
@@ -231,6 +242,7 @@ class PlatformEnv(gym.Env):
     ) -> tuple[np.ndarray, dict[str, Any]]:
         super().reset(seed=seed)  # seeds np_random only if a seed is given
         self._set_initial_state()
+        self._status = RUNNING
         if self._frame_history is not None:
             self._frame_history.clear()
         if self.render_mode == "human":
@@ -255,23 +267,10 @@ class PlatformEnv(gym.Env):
                 f"Expected a Platform action {EXPECTED_ACTION}; got a sequence of length "
                 f"{len(action)}: {action!r}."
             )
-        try:
-            if isinstance(k, (bool, np.bool_)):
-                raise TypeError
-            k = operator.index(k)
-        except TypeError:
-            raise TypeError(
-                f"The action index k must be an int in {{0, 1, 2}}; got {k!r} of type "
-                f"{type(k).__name__}. Expected {EXPECTED_ACTION}."
-            ) from None
-        if not 0 <= k <= 2:
-            raise ValueError(
-                f"The action index k must be in {{0: run, 1: hop, 2: leap}}; got {k}. "
-                f"Expected {EXPECTED_ACTION}."
-            )
+        k = action_index(k, ACTION_NAMES, EXPECTED_ACTION)
         for i, parameter in enumerate(parameters):
             shape = np.shape(parameter)
-            if shape != (1,) and shape != ():
+            if not parameter_shape_ok(shape, (1,)):
                 raise ValueError(
                     f"The parameter of action {i} ({ACTION_NAMES[i]}) must have shape (1,) "
                     f"(or be a scalar); got shape {shape}. Expected {EXPECTED_ACTION}."
@@ -292,6 +291,8 @@ class PlatformEnv(gym.Env):
         return k, low if value < low else (high if value > high else value)
 
     def step(self, action: Any) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
+        if self._status != RUNNING:
+            raise step_refused("Platform-v0", self._status)
         k, parameter = self._parse_action(action)
         # Looked up once per step: reset (which may replace the generator) cannot run mid-step.
         normal = self.np_random.normal
@@ -430,6 +431,8 @@ class PlatformEnv(gym.Env):
 
         self._x, self._y, self._u, self._v = x, y, u, v
         self._e1, self._d1, self._e2, self._d2 = e1, d1, e2, d2
+        if terminal:
+            self._status = ENDED
         if self.render_mode == "human":
             self.render()
         info = {"frames": frames, "is_success": x >= RIGHT_BOUND}
