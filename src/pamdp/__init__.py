@@ -1,9 +1,9 @@
 """pamdp: parameterised-action MDPs solved with ordinary Stable-Baselines3 agents.
 
-Importing the package registers the benchmark environments ``Platform-v0``, ``Goal-v0`` and
-the small test problem ``PamdpBandit-v0`` with Gymnasium. The agents (``HybridPolicy``, the
-views) load Stable-Baselines3 and torch on first use, so environment-only users never pay
-for them.
+Importing the package registers the benchmark environments ``Platform-v0``, ``Goal-v0``,
+``Moving-v0``, ``Sliding-v0`` and the small test problem ``PamdpBandit-v0`` with Gymnasium.
+The agents (``HybridPolicy``, the views) load Stable-Baselines3 and torch on first use, so
+environment-only users never pay for them.
 """
 
 from __future__ import annotations
@@ -14,7 +14,13 @@ from typing import TYPE_CHECKING, Any
 from pamdp.envs import register_envs
 from pamdp.presets import Preset, load_preset
 from pamdp.spaces import ParameterLayout, check_pamdp_action_space
-from pamdp.wrappers import GoalObservationWrapper, PamdpToMdp, SharedParameters
+from pamdp.wrappers import (
+    GoalObservationWrapper,
+    OneOfParameters,
+    PamdpToMdp,
+    SharedParameters,
+    as_pamdp_env,
+)
 
 if TYPE_CHECKING:
     from pamdp.hybrid import HybridPolicy
@@ -41,6 +47,7 @@ __all__ = [
     "GoalObservationWrapper",
     "HybridPolicy",
     "LivePamdp",
+    "OneOfParameters",
     "PamdpToMdp",
     "PamdpToMdpView",
     "ParameterLayout",
@@ -48,6 +55,7 @@ __all__ = [
     "Preset",
     "SharedParameters",
     "__version__",
+    "as_pamdp_env",
     "check_pamdp_action_space",
     "load_preset",
     "make_views",

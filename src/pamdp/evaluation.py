@@ -16,6 +16,8 @@ from typing import Any, Protocol
 import gymnasium as gym
 import numpy as np
 
+from pamdp.wrappers.adapters import as_pamdp_env
+
 #: The columns of ``eval.csv``, in order.
 EVAL_COLUMNS = (
     "timesteps",
@@ -192,14 +194,21 @@ EnvSpec = str | gym.Env | Callable[[], gym.Env]
 
 
 def make_env(env: EnvSpec) -> gym.Env:
-    """An environment from a registered id, an instance, or a function returning one."""
+    """An environment from a registered id, an instance, or a function returning one.
+
+    An environment with a Gymnasium ``OneOf`` action space comes back wrapped in
+    :class:`pamdp.OneOfParameters` (:func:`pamdp.as_pamdp_env`), so every agent that makes its
+    environments here accepts it.
+    """
     if isinstance(env, str):
-        return gym.make(env)
-    if isinstance(env, gym.Env):
-        return env
-    if callable(env):
-        return env()
-    raise TypeError(f"Expected an environment id, a gymnasium.Env or a factory, got {env!r}.")
+        made = gym.make(env)
+    elif isinstance(env, gym.Env):
+        made = env
+    elif callable(env):
+        made = env()
+    else:
+        raise TypeError(f"Expected an environment id, a gymnasium.Env or a factory, got {env!r}.")
+    return as_pamdp_env(made)
 
 
 class PamdpAgent:

@@ -82,7 +82,8 @@ class HybridPolicy(PamdpAgent):
     the PAMDP.
 
     :param env: the PAMDP: a registered id, a Gymnasium environment or a function returning
-        one. Its action space must be ``Tuple(Discrete(K), Tuple(Box_0..Box_{K-1}))`` and its
+        one. Its action space must be ``Tuple(Discrete(K), Tuple(Box_0..Box_{K-1}))`` (or an
+        equivalent Gymnasium ``OneOf``, adapted by :class:`pamdp.OneOfParameters`) and its
         observations a flat ``Box``.
     :param discrete: the discrete agent: an SB3 class, a name (``"dqn"``, ``"ppo"``, ``"a2c"``,
         ``"qrdqn"``) or ``(class or name, kwargs)``. SB3's defaults apply to what is not given.
@@ -608,7 +609,7 @@ def _make_venv(
     if n_envs < 1:
         raise ValueError(f"n_envs must be at least 1, got {n_envs}.")
     if isinstance(env, gym.Env):
-        check_pamdp_action_space(env.action_space)
+        check_pamdp_action_space(make_env(env).action_space)
         if n_envs == 1:
             instance = env
             factory: str | Callable[[], gym.Env] = lambda: instance  # noqa: E731
@@ -627,7 +628,7 @@ def _make_venv(
         def build() -> gym.Env:
             # In a subprocess worker, importing pamdp registers its environments there too.
             importlib.import_module("pamdp")
-            env = gym.make(factory) if isinstance(factory, str) else factory()
+            env = make_env(factory)  # a OneOf action space gets its adapter here
             path = None if monitor_dir is None else str(Path(monitor_dir) / str(rank))
             if path is not None:
                 Path(monitor_dir).mkdir(parents=True, exist_ok=True)

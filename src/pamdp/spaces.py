@@ -25,6 +25,30 @@ PamdpAction = tuple[int, tuple[np.ndarray, ...]]
 EXPECTED_STRUCTURE = "Tuple(Discrete(K), Tuple(Box_0, ..., Box_{K-1})), one bounded Box per action"
 
 
+def one_of_parameter_boxes(space: spaces.OneOf) -> tuple[spaces.Box, ...]:
+    """The parameter ``Box`` of each action of a ``OneOf`` action space.
+
+    Gymnasium's ``OneOf((S_0, ..., S_{K-1}))`` is the direct sum of its subspaces: an action is
+    ``(k, x)`` with ``x`` in ``S_k``, which is a parameterised action when every ``S_k`` is a
+    ``Box`` (``Discrete(1)`` stands for an action without parameters and gets an empty ``Box``).
+
+    :raises TypeError: if a subspace is neither a ``Box`` nor ``Discrete(1)``, saying which.
+    """
+    boxes = []
+    for k, subspace in enumerate(space.spaces):
+        if isinstance(subspace, spaces.Box):
+            boxes.append(subspace)
+        elif isinstance(subspace, spaces.Discrete) and subspace.n == 1:
+            boxes.append(spaces.Box(0.0, 0.0, (0,), np.float32))
+        else:
+            raise TypeError(
+                f"A OneOf action space is a PAMDP when each of its subspaces is the parameter "
+                f"Box of one action (or Discrete(1) for an action without parameters); subspace "
+                f"{k} of {space!r} is {subspace!r}."
+            )
+    return tuple(boxes)
+
+
 def check_pamdp_action_space(space: spaces.Space) -> ParameterLayout:
     """Check that ``space`` is a PAMDP action space and return its :class:`ParameterLayout`.
 
@@ -34,6 +58,14 @@ def check_pamdp_action_space(space: spaces.Space) -> ParameterLayout:
         finite bounds; the message shows the expected structure and what was found.
     """
     found = f"got {space!r}"
+    if isinstance(space, spaces.OneOf):
+        one_of_parameter_boxes(space)  # explains what is wrong with the subspaces, if anything
+        raise TypeError(
+            f"Expected a PAMDP action space {EXPECTED_STRUCTURE}; {found}. That is Gymnasium's "
+            "way of writing one: wrap the environment in pamdp.OneOfParameters for the nested "
+            "layout (HybridPolicy, PamdpToMdp, make_views, the baselines and pamdp train do so "
+            "themselves)."
+        )
     if not (isinstance(space, spaces.Tuple) and len(space.spaces) == 2):
         hint = ""
         if isinstance(space, spaces.Tuple) and len(space.spaces) > 2:

@@ -9,7 +9,7 @@ from __future__ import annotations
 import importlib
 from typing import Any
 
-from pamdp.wrappers.adapters import SharedParameters
+from pamdp.wrappers.adapters import OneOfParameters, SharedParameters, as_pamdp_env
 from pamdp.wrappers.decomposed import PamdpToMdp
 from pamdp.wrappers.goal_features import GoalObservationWrapper
 
@@ -18,7 +18,14 @@ _LAZY = {
     for name in ("DiscreteView", "LivePamdp", "PamdpToMdpView", "ParameterView", "make_views")
 }
 
-__all__ = ["GoalObservationWrapper", "PamdpToMdp", "SharedParameters", *_LAZY]
+__all__ = [
+    "GoalObservationWrapper",
+    "OneOfParameters",
+    "PamdpToMdp",
+    "SharedParameters",
+    "as_pamdp_env",
+    *_LAZY,
+]
 
 
 def __getattr__(name: str) -> Any:

@@ -1,4 +1,11 @@
-"""Adapters from other common PAMDP action layouts to the nested one pamdp uses."""
+"""Adapters from other common PAMDP action layouts to the nested one pamdp uses.
+
+- :class:`SharedParameters`: one parameter ``Box`` shared by all actions,
+  ``Tuple(Discrete(K), Box(P))`` (gym-hybrid's original layout);
+- :class:`OneOfParameters`: Gymnasium's direct sum ``OneOf((Box_0, ..., Box_{K-1}))``, where an
+  action is ``(k, x_k)``. Every entry point (``HybridPolicy``, ``PamdpToMdp``, ``make_views``,
+  the baselines, ``pamdp train``) applies it itself, through :func:`as_pamdp_env`.
+"""
 
 from __future__ import annotations
 
@@ -8,6 +15,9 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
+
+from pamdp.envs.contract import action_index
+from pamdp.spaces import one_of_parameter_boxes
 
 
 class SharedParameters(gym.ActionWrapper):
@@ -90,3 +100,90 @@ class SharedParameters(gym.ActionWrapper):
         vector = self._fill.copy()
         vector[self._indices[k]] = np.asarray(params[k], self._shared.dtype).reshape(-1)
         return k, vector
+
+
+class OneOfParameters(gym.ActionWrapper):
+    """Expose an environment whose action space is Gymnasium's ``OneOf((S_0, ..., S_{K-1}))``
+    as ``Tuple(Discrete(K), Tuple(Box_0, ..., Box_{K-1}))``.
+
+    ``OneOf`` is the direct sum of its subspaces: an action is ``(k, x)`` with ``x`` in ``S_k``.
+    Each ``S_k`` must be a ``Box`` (the parameters of action ``k``) or ``Discrete(1)`` (an action
+    without parameters, which gets an empty ``Box``). The nested action ``(k, (p_0, ...,
+    p_{K-1}))`` reaches the environment as ``(k, p_k)``, cast to ``S_k``'s dtype and shape; the
+    other parameters are dropped. Transitions are otherwise the environment's own.
+
+    :param env: an environment with a ``OneOf`` action space.
+    :raises TypeError: if the action space is not a ``OneOf`` of such subspaces.
+
+    Example::
+
+        >>> import gymnasium as gym, numpy as np
+        >>> from gymnasium import spaces
+        >>> from pamdp.wrappers import OneOfParameters
+        >>> class Dash(gym.Env):   # run(speed), jump(dx, dy), stop()
+        ...     action_space = spaces.OneOf((spaces.Box(0, 1, (1,)), spaces.Box(-1, 1, (2,)),
+        ...                                  spaces.Discrete(1)))
+        ...     observation_space = spaces.Box(-1, 1, (2,))
+        >>> env = OneOfParameters(Dash())
+        >>> env.action_space[1][2].shape
+        (0,)
+        >>> env.action((1, (np.array([0.5]), np.array([0.25, -0.5]), np.zeros(0))))
+        (1, array([ 0.25, -0.5 ], dtype=float32))
+        >>> env.action((2, (np.array([0.5]), np.zeros(2), np.zeros(0))))
+        (2, np.int64(0))
+    """
+
+    def __init__(self, env: gym.Env) -> None:
+        super().__init__(env)
+        space = env.action_space
+        if not isinstance(space, spaces.OneOf):
+            raise TypeError(
+                f"OneOfParameters expects a gymnasium.spaces.OneOf action space, got {space!r}."
+            )
+        self._one_of = space
+        self.action_space = self.pamdp_space(space)
+
+    @staticmethod
+    def pamdp_space(space: spaces.OneOf) -> spaces.Tuple:
+        """The nested PAMDP action space this adapter exposes for the ``OneOf`` ``space``."""
+        boxes = one_of_parameter_boxes(space)
+        return spaces.Tuple((spaces.Discrete(len(boxes)), spaces.Tuple(boxes)))
+
+    def action(self, action: Any) -> tuple[int, Any]:
+        return one_of_action(self._one_of, action)
+
+
+def one_of_action(space: spaces.OneOf, action: Any) -> tuple[int, Any]:
+    """The ``OneOf`` action ``(k, x_k)`` of the nested PAMDP action ``(k, (p_0, ..., p_{K-1}))``.
+
+    This is :class:`OneOfParameters`' rule, also used by :func:`pamdp.make_views` for a
+    ``VecEnv`` of ``OneOf`` environments.
+
+    :raises TypeError: if ``k`` is not an integer (a ``bool`` is refused).
+    :raises ValueError: if ``k`` is out of range or ``p_k`` does not have the size of ``S_k``.
+    """
+    k, parameters = action
+    names = [f"action {i}" for i in range(len(space.spaces))]
+    k = action_index(k, names, "(k, (p_0, ..., p_{K-1})), nested PAMDP parameters")
+    subspace = space.spaces[k]
+    if isinstance(subspace, spaces.Discrete):
+        return k, np.int64(subspace.start)
+    value = np.asarray(parameters[k], subspace.dtype)
+    if value.size != int(np.prod(subspace.shape)):
+        raise ValueError(
+            f"The parameters of action {k} must fit {subspace!r}; got shape {value.shape}."
+        )
+    return k, value.reshape(subspace.shape)
+
+
+def as_pamdp_env(env: gym.Env) -> gym.Env:
+    """``env`` with the nested PAMDP action layout: wrapped in :class:`OneOfParameters` if its
+    action space is a ``OneOf``, else ``env`` itself (other spaces are left for
+    :func:`pamdp.check_pamdp_action_space` to accept or explain).
+
+    Every entry point that makes or receives environments calls this, so ``OneOf``
+    environments are accepted wherever a PAMDP is.
+    """
+    if isinstance(env.action_space, spaces.OneOf):
+        return OneOfParameters(env)
+    return env

@@ -9,6 +9,7 @@ import numpy as np
 from gymnasium import spaces
 
 from pamdp.spaces import check_pamdp_action_space
+from pamdp.wrappers.adapters import as_pamdp_env
 
 DISCRETE_PHASE = -1
 
@@ -41,8 +42,8 @@ class PamdpToMdp(gym.Wrapper):
     one is optimal for the other. Without ``gamma`` rewards pass through unchanged and
     :attr:`discount` is ``None``.
 
-    :param env: a PAMDP environment (action space ``Tuple(Discrete(K), Tuple(Box_0..Box_{K-1}))``,
-        flat ``Box`` observations).
+    :param env: a PAMDP environment (action space ``Tuple(Discrete(K), Tuple(Box_0..Box_{K-1}))``
+        or an equivalent Gymnasium ``OneOf``, flat ``Box`` observations).
     :param gamma: the PAMDP's discount factor in ``(0, 1]``, or ``None``.
 
     Example::
@@ -64,6 +65,7 @@ class PamdpToMdp(gym.Wrapper):
     """
 
     def __init__(self, env: gym.Env, gamma: float | None = None) -> None:
+        env = as_pamdp_env(env)  # a OneOf environment gets its adapter inside this wrapper
         super().__init__(env)
         self.layout = check_pamdp_action_space(env.action_space)
         state_space = check_box_observation_space(env.observation_space, "PamdpToMdp")

@@ -18,6 +18,7 @@ from stable_baselines3.common.vec_env import VecEnv
 from stable_baselines3.common.vec_env.base_vec_env import VecEnvObs, VecEnvStepReturn
 
 from pamdp.spaces import ParameterLayout, check_pamdp_action_space
+from pamdp.wrappers.adapters import OneOfParameters, one_of_action
 from pamdp.wrappers.decomposed import check_box_observation_space
 
 #: A partner policy: a batch of view observations in, a batch of view actions out.
@@ -35,7 +36,9 @@ class LivePamdp:
     """The live PAMDP environments that both views step, and their current state.
 
     :param venv: a ``VecEnv`` of PAMDP environments (each usually wrapped in SB3's ``Monitor``,
-        so that PAMDP episode statistics are recorded once, at this level).
+        so that PAMDP episode statistics are recorded once, at this level). Environments with
+        a Gymnasium ``OneOf`` action space are accepted: their actions are converted with
+        :class:`pamdp.OneOfParameters`' rule.
     :param reward_scale: factor applied to the rewards the views pass on (the learners'
         rewards); what ``venv``'s own wrappers record is unscaled.
     """
@@ -43,7 +46,11 @@ class LivePamdp:
     def __init__(self, venv: VecEnv, reward_scale: float = 1.0) -> None:
         self.venv = venv
         self.reward_scale = reward_scale
-        self.layout: ParameterLayout = check_pamdp_action_space(venv.action_space)
+        space = venv.action_space
+        self._one_of = space if isinstance(space, spaces.OneOf) else None
+        if self._one_of is not None:
+            space = OneOfParameters.pamdp_space(self._one_of)
+        self.layout: ParameterLayout = check_pamdp_action_space(space)
         self.state_space = check_box_observation_space(venv.observation_space, "PamdpToMdpView")
         self.num_envs = venv.num_envs
         self.state: np.ndarray | None = None
@@ -72,6 +79,8 @@ class LivePamdp:
         actions = [
             layout.action(int(k), theta) for k, theta in zip(ks, layout.to_env(normalized_params))
         ]
+        if self._one_of is not None:
+            actions = [one_of_action(self._one_of, action) for action in actions]
         obs, rewards, dones, infos = self.venv.step(actions)
         if self.reward_scale != 1.0:
             rewards = rewards * self.reward_scale
@@ -243,7 +252,8 @@ def make_views(
 ) -> tuple[DiscreteView, ParameterView]:
     """Build the discrete and the parameter view over the same live PAMDP environments.
 
-    :param venv: a ``VecEnv`` of PAMDP environments.
+    :param venv: a ``VecEnv`` of PAMDP environments (nested or Gymnasium ``OneOf`` action
+        spaces).
     :param include_action: whether the parameter view's observation carries the one-hot of the
         chosen discrete action (see :class:`ParameterView`).
     :param reward_scale: factor on the rewards both views return (see :class:`LivePamdp`).
