@@ -2,7 +2,11 @@
 
 from __future__ import annotations
 
+import json
 import math
+import subprocess
+import sys
+from pathlib import Path
 from typing import Any
 
 import gymnasium as gym
@@ -439,3 +443,35 @@ def test_constructor_arguments() -> None:
     with pytest.raises(ValueError, match="action_layout must be one of"):
         MovingEnv(action_layout="flat")
 
+
+
+@pytest.mark.parametrize(("group", "env_id"), [("moving", "Moving-v0"), ("sliding", "Sliding-v0")])
+@pytest.mark.parametrize("algo", ["hybrid", "mpdqn"])
+def test_the_config_group_entries_compose(group: str, env_id: str, algo: str) -> None:
+    from hydra import compose, initialize_config_dir
+
+    from pamdp.experiments import train
+
+    with initialize_config_dir(str(train.CONFIG_DIR), version_base="1.3"):
+        cfg = compose("train", overrides=[f"env={group}", f"algo={algo}", "preset=none"])
+    cfg = train.apply_preset(cfg)
+    train.check_config(cfg)
+    assert cfg.env.id == env_id and cfg.env.wrapper is None
+
+
+@pytest.mark.parametrize(("group", "algo"), [("moving", "hybrid"), ("sliding", "mpdqn")])
+def test_pamdp_train_runs_on_them(group: str, algo: str, tmp_path: Path) -> None:
+    run_dir = tmp_path / "run"
+    args = [f"env={group}", f"algo={algo}", "preset=none", "total_timesteps=300",
+            "eval_freq=150", "n_eval_episodes=2", "torch_threads=1", f"hydra.run.dir={run_dir}"]
+    if algo == "hybrid":
+        args += ["discrete=dqn", "continuous=sac"]
+    result = subprocess.run(
+        [sys.executable, "-m", "pamdp.cli", "train", *args],
+        cwd=tmp_path, capture_output=True, text=True, timeout=300, check=False,
+    )  # fmt: skip
+    assert result.returncode == 0, result.stderr
+    summary = json.loads((run_dir / "summary.json").read_text())
+    assert summary["status"] == "finished"
+    assert summary["env"] == {"moving": "Moving-v0", "sliding": "Sliding-v0"}[group]
+    assert summary["total_timesteps"] >= 300
