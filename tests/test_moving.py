@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import math
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -460,7 +461,9 @@ def test_the_config_group_entries_compose(group: str, env_id: str, algo: str) ->
 
 
 @pytest.mark.parametrize(("group", "algo"), [("moving", "hybrid"), ("sliding", "mpdqn")])
-def test_pamdp_train_runs_on_them(group: str, algo: str, tmp_path: Path) -> None:
+def test_pamdp_train_runs_on_them_and_pamdp_enjoy_records_them(
+    group: str, algo: str, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
     run_dir = tmp_path / "run"
     args = [f"env={group}", f"algo={algo}", "preset=none", "total_timesteps=300",
             "eval_freq=150", "n_eval_episodes=2", "torch_threads=1", f"hydra.run.dir={run_dir}"]
@@ -475,3 +478,15 @@ def test_pamdp_train_runs_on_them(group: str, algo: str, tmp_path: Path) -> None
     assert summary["status"] == "finished"
     assert summary["env"] == {"moving": "Moving-v0", "sliding": "Sliding-v0"}[group]
     assert summary["total_timesteps"] >= 300
+
+    pytest.importorskip("pygame")
+    iio = pytest.importorskip("imageio.v3")
+    from pamdp.experiments import enjoy
+
+    gif = tmp_path / f"{group}.gif"
+    assert enjoy.main([str(run_dir), "--episodes", "1", "--record", str(gif)]) == 0
+    out = capsys.readouterr().out
+    recorded = re.search(rf"Recorded (\d+) frames to {re.escape(str(gif))}", out)
+    assert recorded and int(recorded[1]) >= 2  # the reset frame and one per step
+    # (the GIF writer merges identical consecutive frames, so fewer may be read back)
+    assert iio.imread(gif).shape[1:3] == (400, 400)
