@@ -13,20 +13,30 @@ import gymnasium as gym
 import numpy as np
 
 from pamdp.evaluation import Evaluation, evaluate_pamdp_policy
+from pamdp.wrappers.adapters import as_pamdp_env
 
 #: An environment as agents take it: a registered id, an instance, or a function making one.
 EnvSpec = str | gym.Env | Callable[[], gym.Env]
 
 
 def make_env(env: EnvSpec) -> gym.Env:
-    """An environment from a registered id, an instance, or a function returning one."""
+    """An environment from a registered id, an instance, or a function returning one.
+
+    An environment with a Gymnasium ``OneOf`` action space comes back wrapped in
+    :class:`pamdp.OneOfParameters` (:func:`pamdp.as_pamdp_env`), so every agent that makes its
+    environments here accepts it.
+    """
     if isinstance(env, str):
-        return gym.make(env)
-    if isinstance(env, gym.Env):
-        return env
-    if callable(env):
-        return env()
-    raise TypeError(f"Expected an environment id, a gymnasium.Env or a factory, got {env!r}.")
+        made = gym.make(env)
+    elif isinstance(env, gym.Env):
+        made = env
+    elif callable(env):
+        made = env()
+    else:
+        raise TypeError(
+            f"Expected an environment id, a gymnasium.Env or a factory, got {env!r}."
+        )
+    return as_pamdp_env(made)
 
 
 def positive_int(name: str, value: Any) -> int:

@@ -10,11 +10,17 @@ from __future__ import annotations
 import importlib
 from typing import Any
 
-from pamdp.wrappers.adapters import SharedParameters
+from pamdp.wrappers.adapters import OneOfParameters, SharedParameters, as_pamdp_env
 from pamdp.wrappers.decomposed import PamdpToMdp
 from pamdp.wrappers.goal_features import GoalObservationWrapper
 
-__all__ = ["GoalObservationWrapper", "PamdpToMdp", "SharedParameters"]
+__all__ = [
+    "GoalObservationWrapper",
+    "OneOfParameters",
+    "PamdpToMdp",
+    "SharedParameters",
+    "as_pamdp_env",
+]
 
 _MOVED = ("DiscreteView", "LivePamdp", "PamdpToMdpView", "ParameterView", "make_views")
 
