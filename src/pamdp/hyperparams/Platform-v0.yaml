@@ -8,9 +8,10 @@ default:
     cycle_steps: [512, 1024]
 # Platform's rewards are small (a whole episode returns at most 1), so SAC's entropy
 # coefficient starts at 0.05 instead of 1.0, which would drown them for thousands of steps.
-# ppo-sac: 5 of 5 seeds end at >= 95 % success (README, Results).
+# ppo-sac: 4 of 5 seeds end at >= 97 % success after 45,000 steps (seed 1 at 0.88, 0 %), and
+# 5 of 5 at >= 95 % after 60,000 (README, Results). 45,000 steps fit in 5 minutes on one core.
 ppo-sac:
-  n_timesteps: 60000
+  n_timesteps: 45000
   discrete:
     n_steps: 512
     batch_size: 64
