@@ -13,8 +13,8 @@ from pamdp.envs.contract import (
     ENDED,
     NOT_STARTED,
     RUNNING,
-    action_index,
     parameter_shape_ok,
+    split_action,
     step_refused,
 )
 
@@ -135,14 +135,8 @@ class ContextualBanditEnv(gym.Env):
     @staticmethod
     def _parse_action(action: Any) -> tuple[int, float]:
         """The action index and the chosen parameter (0.0 for *pass*), unclipped."""
-        try:
-            k, params = action
-            n = len(params)
-        except (TypeError, ValueError):
-            raise TypeError(
-                f"Expected a PamdpBandit-v0 action {EXPECTED_ACTION}; got {action!r}."
-            ) from None
-        k = action_index(k, ACTION_NAMES, EXPECTED_ACTION)
+        k, params = split_action(action, ACTION_NAMES, EXPECTED_ACTION, "PamdpBandit-v0")
+        n = len(params)
         if n != 3:
             raise ValueError(f"Expected 3 parameter arrays, {EXPECTED_ACTION}; got {n}.")
         for i, (param, shape) in enumerate(zip(params, _SHAPES)):

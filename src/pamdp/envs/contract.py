@@ -73,6 +73,21 @@ def action_index(k: Any, names: Sequence[str], expected: str) -> int:
     return k
 
 
+def split_action(
+    action: Any, names: Sequence[str], expected: str, env_id: str
+) -> tuple[int, Sequence[Any]]:
+    """``(k, parameters)`` of an action given as a pair, with ``k`` read by :func:`action_index`.
+
+    :raises TypeError: if ``action`` is not a pair whose second item has a length.
+    """
+    try:
+        k, parameters = action
+        len(parameters)
+    except (TypeError, ValueError):
+        raise TypeError(f"Expected a {env_id} action {expected}; got {action!r}.") from None
+    return action_index(k, names, expected), parameters
+
+
 def parameter_shape_ok(shape: tuple[int, ...], box_shape: tuple[int, ...]) -> bool:
     """Whether a parameter of ``shape`` fits a ``Box`` of ``box_shape`` (a scalar fits ``(1,)``)."""
     return shape == box_shape or (shape == () and box_shape == (1,))

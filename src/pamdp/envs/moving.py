@@ -20,7 +20,7 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
-from pamdp.envs.contract import ENDED, NOT_STARTED, RUNNING, action_index, step_refused
+from pamdp.envs.contract import ENDED, NOT_STARTED, RUNNING, split_action, step_refused
 from pamdp.envs.rendering import check_render_mode
 
 ACCELERATE, TURN, BREAK = 0, 1, 2
@@ -194,14 +194,8 @@ class _GymHybridEnv(gym.Env):
     def _parse_action(self, action: Any) -> tuple[int, float]:
         """``(k, a)`` with ``a`` the acceleration (k = 0), the rotation (k = 1) or 0.0 (k = 2),
         clipped as the original clips it."""
-        try:
-            k, parameters = action
-            n = len(parameters)
-        except (TypeError, ValueError):
-            raise TypeError(
-                f"Expected a {self.env_id} action {EXPECTED_ACTION}; got {action!r}."
-            ) from None
-        k = action_index(k, ACTION_NAMES, EXPECTED_ACTION)
+        k, parameters = split_action(action, ACTION_NAMES, EXPECTED_ACTION, self.env_id)
+        n = len(parameters)
         if n == 3:  # (p_accelerate, p_turn, p_break)
             for i, parameter in enumerate(parameters):
                 shape = np.shape(parameter)
