@@ -319,7 +319,8 @@ def test_resuming_drops_the_episodes_of_the_discarded_steps_from_the_monitor_log
 
 def test_ctrl_c_ends_with_one_line_and_an_interrupted_run_that_resumes(tmp_path: Path) -> None:
     run_dir = tmp_path / "run"
-    args = [*TINY, "total_timesteps=1500", "eval_freq=250", f"hydra.run.dir={run_dir}"]
+    # Long enough that a loaded machine cannot finish the run before the signal arrives.
+    args = [*TINY, "total_timesteps=4000", "eval_freq=250", f"hydra.run.dir={run_dir}"]
     process = subprocess.Popen(
         [sys.executable, "-m", "pamdp.cli", "train", *args],
         cwd=tmp_path,
