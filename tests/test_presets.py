@@ -46,6 +46,8 @@ def test_every_packaged_block_builds_its_pair(env_id, pair):
                     assert model.policy_kwargs[name] == v
             elif key in ("learning_rate", "ent_coef"):
                 continue  # SB3 turns these into schedules and tensors
+            elif key == "train_freq" and isinstance(value, int):
+                assert model.train_freq.frequency == value  # SB3 makes it a TrainFreq
             else:
                 assert getattr(model, key) == (tuple(v) if isinstance((v := value), list) else v)
     agent.close()
