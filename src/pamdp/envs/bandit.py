@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import math
 from typing import Any, ClassVar
 
 import gymnasium as gym
@@ -14,6 +13,7 @@ from pamdp.envs.contract import (
     NOT_STARTED,
     RUNNING,
     parameter_shape_ok,
+    scalar_parameter,
     split_action,
     step_refused,
 )
@@ -147,15 +147,5 @@ class ContextualBanditEnv(gym.Env):
                 )
         if k == 2:
             return k, 0.0
-        try:
-            value = float(np.asarray(params[k], np.float64).reshape(-1)[0])
-        except (TypeError, ValueError):
-            raise TypeError(
-                f"The parameter of action {k} ({ACTION_NAMES[k]}) must be a real number; "
-                f"got {params[k]!r}."
-            ) from None
-        if not math.isfinite(value):
-            raise ValueError(
-                f"The parameter of action {k} ({ACTION_NAMES[k]}) must be finite; got {value}."
-            )
+        value = scalar_parameter(params[k], k, ACTION_NAMES, EXPECTED_ACTION)
         return k, value

@@ -20,6 +20,7 @@ TypeError: The action index k must be an int in {0, 1, 2}; got True of type bool
 
 from __future__ import annotations
 
+import math
 import operator
 from collections.abc import Sequence
 from typing import Any
@@ -86,6 +87,24 @@ def split_action(
     except (TypeError, ValueError):
         raise TypeError(f"Expected a {env_id} action {expected}; got {action!r}.") from None
     return action_index(k, names, expected), parameters
+
+
+def scalar_parameter(chosen: Any, k: int, names: Sequence[str], expected: str) -> float:
+    """The value of action ``k``'s one-element parameter ``chosen`` (a scalar or shape ``(1,)``).
+
+    :raises TypeError: if it is not a real number.
+    :raises ValueError: if it is NaN or infinite.
+    """
+    try:
+        value = float(chosen[0] if np.ndim(chosen) else chosen)
+    except (TypeError, ValueError):
+        raise TypeError(
+            f"The parameter of action {k} ({names[k]}) must be a real number; got {chosen!r}. "
+            f"Expected {expected}."
+        ) from None
+    if not math.isfinite(value):
+        raise ValueError(f"The parameter of action {k} ({names[k]}) must be finite; got {value}.")
+    return value
 
 
 def parameter_shape_ok(shape: tuple[int, ...], box_shape: tuple[int, ...]) -> bool:

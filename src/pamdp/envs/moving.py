@@ -20,7 +20,14 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
-from pamdp.envs.contract import ENDED, NOT_STARTED, RUNNING, split_action, step_refused
+from pamdp.envs.contract import (
+    ENDED,
+    NOT_STARTED,
+    RUNNING,
+    scalar_parameter,
+    split_action,
+    step_refused,
+)
 from pamdp.envs.rendering import check_render_mode
 
 ACCELERATE, TURN, BREAK = 0, 1, 2
@@ -208,7 +215,6 @@ class _GymHybridEnv(gym.Env):
             if k == BREAK:
                 return k, 0.0
             chosen = parameters[k]
-            chosen = chosen[0] if np.ndim(chosen) else chosen
         elif n in (1, 2):  # the original's shared vector: entry k if it has two, else entry 0
             if np.shape(parameters) != (n,):
                 raise ValueError(
@@ -225,17 +231,7 @@ class _GymHybridEnv(gym.Env):
                 f"Expected a {self.env_id} action {EXPECTED_ACTION}; got {n} parameters: "
                 f"{action!r}."
             )
-        try:
-            p = float(chosen)
-        except (TypeError, ValueError):
-            raise TypeError(
-                f"The parameter of action {k} ({ACTION_NAMES[k]}) must be a real number; got "
-                f"{chosen!r}. Expected {EXPECTED_ACTION}."
-            ) from None
-        if not math.isfinite(p):
-            raise ValueError(
-                f"The parameter of action {k} ({ACTION_NAMES[k]}) must be finite; got {p}."
-            )
+        p = scalar_parameter(chosen, k, ACTION_NAMES, EXPECTED_ACTION)
         if k == ACCELERATE:
             return k, self.max_acceleration * max(min(p, 1.0), 0.0)
         return k, self.max_turn * max(min(p, 1.0), -1.0)

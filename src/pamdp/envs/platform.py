@@ -8,7 +8,6 @@ operations; only the observation is cast to float32.
 
 from __future__ import annotations
 
-import math
 from typing import Any, ClassVar
 
 import gymnasium as gym
@@ -21,6 +20,7 @@ from pamdp.envs.contract import (
     RUNNING,
     action_index,
     parameter_shape_ok,
+    scalar_parameter,
     step_refused,
 )
 from pamdp.envs.rendering import check_render_mode
@@ -276,17 +276,7 @@ class PlatformEnv(gym.Env):
                     f"(or be a scalar); got shape {shape}. Expected {EXPECTED_ACTION}."
                 )
         chosen = parameters[k]
-        try:
-            value = float(chosen[0] if np.ndim(chosen) else chosen)
-        except (TypeError, ValueError):
-            raise TypeError(
-                f"The parameter of action {k} ({ACTION_NAMES[k]}) must be a real number; "
-                f"got {chosen!r}. Expected {EXPECTED_ACTION}."
-            ) from None
-        if not math.isfinite(value):
-            raise ValueError(
-                f"The parameter of action {k} ({ACTION_NAMES[k]}) must be finite; got {value}."
-            )
+        value = scalar_parameter(chosen, k, ACTION_NAMES, EXPECTED_ACTION)
         low, high = PARAMETERS_MIN[k], PARAMETERS_MAX[k]
         return k, low if value < low else (high if value > high else value)
 
