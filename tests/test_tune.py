@@ -159,6 +159,39 @@ def test_a_reward_scale_is_part_of_the_study_and_of_its_preset(tmp_path: Path) -
         T.tune(ENV, "ppo-ppo", n_trials=1, reward_scale=0.0, **FAST)
 
 
+def test_the_cli_learns_from_what_the_presets_learn_from(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    assert T._preset_defaults("Goal-v0", None, None) == (
+        "pamdp.wrappers.goal_features:scaled_goal_features",
+        0.02,
+    )
+    assert T._preset_defaults("Moving-v0", None, None) == (None, 1.0)  # no preset file
+    preset = tmp_path / "preset.yaml"
+    preset.write_text(
+        "default:\n"
+        "  env_wrapper: gymnasium.wrappers:RecordEpisodeStatistics\n"
+        "  hybrid: {reward_scale: 0.5}\n"
+    )
+    monkeypatch.setattr(T, "preset_file", lambda env_id: preset)
+    common = ["--env", ENV, "--pair", "ppo-ppo", "--n-trials", "1", "--budget", "300",
+              "--eval-freq", "150", "--eval-episodes", "3", "--device", "cpu", "--quiet"]
+
+    def settings(name: str, *extra: str) -> dict[str, Any]:
+        assert T.main([*common, "--output", str(tmp_path / name), *extra]) == 0
+        storage = T.make_storage(str(tmp_path / name / "study.log"))
+        return optuna.load_study(study_name=f"{ENV}-ppo-ppo", storage=storage).user_attrs[
+            "settings"
+        ]
+
+    taken = settings("from-preset")
+    assert taken["env_wrapper"] == "gymnasium.wrappers:RecordEpisodeStatistics"
+    assert taken["reward_scale"] == 0.5
+    given = settings("given", "--env-wrapper", "none", "--reward-scale", "2")
+    assert given["env_wrapper"] is None
+    assert given["reward_scale"] == 2.0
+
+
 def test_report_of_a_study_without_enough_trials(tmp_path: Path) -> None:
     study = T.tune(ENV, "ppo-ppo", n_trials=1, **FAST)  # in memory
     written = T.write_report(study, tmp_path)

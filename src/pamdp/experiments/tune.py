@@ -65,7 +65,7 @@ from optuna.trial import BaseTrial, FrozenTrial, TrialState
 import pamdp  # noqa: F401  (registers the benchmark environments)
 from pamdp.evaluation import Evaluation
 from pamdp.hybrid.algorithms import algorithm_names
-from pamdp.presets import env_factory
+from pamdp.presets import env_factory, preset_file, read_preset_file
 from pamdp.save_util import atomic_write_text, import_object
 
 #: A search space: ``sampler(trial, prefix) -> constructor kwargs``; every parameter it
@@ -1259,14 +1259,16 @@ def _parser() -> argparse.ArgumentParser:
     add(
         "--env-wrapper",
         default=None,
-        help="module:Class of a wrapper for every environment, e.g. "
-        "pamdp.wrappers.goal_features:scaled_goal_features",
+        help="module:Class of a wrapper for every environment, or 'none' (default: the "
+        "env_wrapper of the environment's preset default block, e.g. Goal's "
+        "pamdp.wrappers.goal_features:scaled_goal_features)",
     )
     add(
         "--reward-scale",
         type=float,
-        default=1.0,
-        help="factor on the rewards the agents learn from (Goal's presets: 0.02)",
+        default=None,
+        help="factor on the rewards the agents learn from (default: the reward_scale of the "
+        "environment's preset default block, else 1; Goal's: 0.02)",
     )
     add(
         "--budget",
@@ -1363,10 +1365,15 @@ def main(argv: Sequence[str] | None = None) -> int:
         args = _parser().parse_args(argv)
     except SystemExit as exc:
         return int(exc.code or 0) if not isinstance(exc.code, str) else 2
+    _setup_logging(optuna.logging.WARNING if args.quiet else optuna.logging.INFO)
+    try:
+        env_wrapper, reward_scale = _preset_defaults(args.env, args.env_wrapper, args.reward_scale)
+    except ValueError as e:
+        print(f"pamdp tune: error: {' '.join(str(e).split())}", file=sys.stderr)
+        return 2
     output = Path(args.output or Path("tune") / args.env / args.pair.lower())
     storage = args.storage or str(output / "study.log")
     study_name = args.study_name or f"{args.env}-{args.pair.lower()}"
-    _setup_logging(optuna.logging.WARNING if args.quiet else optuna.logging.INFO)
     status = 0
     try:
         if args.report_only:
@@ -1395,8 +1402,8 @@ def main(argv: Sequence[str] | None = None) -> int:
                         grace_period=args.grace,
                         max_retry=args.max_retry,
                         device=args.device,
-                        env_wrapper=args.env_wrapper,
-                        reward_scale=args.reward_scale,
+                        env_wrapper=env_wrapper,
+                        reward_scale=reward_scale,
                     )
             except WorkerError as e:
                 print(f"pamdp tune: error: {e}", file=sys.stderr)
@@ -1415,6 +1422,30 @@ def main(argv: Sequence[str] | None = None) -> int:
         return 2
     _print_summary(study, written)
     return status
+
+
+def _preset_defaults(
+    env_id: str, env_wrapper: str | None, reward_scale: float | None
+) -> tuple[str | None, float]:
+    """The wrapper and reward scale of a study: as given, else those of the ``default:`` block
+    of ``env_id``'s preset file, so that a study learns from what the presets learn from (Goal:
+    the scaled 17 features, reward / 50). ``env_wrapper="none"`` asks for no wrapper."""
+    default: dict[str, Any] = {}
+    if env_wrapper is None or reward_scale is None:
+        path = preset_file(env_id)
+        if path.exists():
+            default = read_preset_file(path).get("default", {})
+    if env_wrapper is None:
+        env_wrapper = default.get("env_wrapper")
+        if env_wrapper:
+            _log.info("env_wrapper %s (from the default block of %s)", env_wrapper, path.name)
+    elif env_wrapper.lower() == "none":
+        env_wrapper = None
+    if reward_scale is None:
+        reward_scale = default.get("hybrid", {}).get("reward_scale", 1.0)
+        if reward_scale != 1.0:
+            _log.info("reward_scale %s (from the default block of %s)", reward_scale, path.name)
+    return env_wrapper, float(reward_scale)
 
 
 @contextlib.contextmanager
