@@ -178,14 +178,19 @@ def test_the_baselines_train_on_a_one_of_env(algo: str) -> None:
     assert np.isfinite(agent.evaluate_episodes(env_id, n_episodes=2, seed=0).returns).all()
 
 
-@pytest.mark.parametrize("algo", ["hybrid", "mpdqn"])
-def test_pamdp_train_runs_a_one_of_env(algo: str, tmp_path: Path) -> None:
-    """The runner's environment is the bandit behind a wrapper that gives it a OneOf action
-    space (``env.id`` itself must be registered before the runner starts, see the README)."""
+@pytest.mark.parametrize(
+    ("algo", "how"), [("hybrid", "env.id"), ("mpdqn", "env.id"), ("hybrid", "env.wrapper")]
+)
+def test_pamdp_train_runs_a_one_of_env(algo: str, how: str, tmp_path: Path) -> None:
+    """The runner's environment has a OneOf action space: named ``module:EnvId`` (the module,
+    imported first, registers it) or made by a wrapper around a registered environment."""
     run_dir = tmp_path / "run"
-    args = [f"algo={algo}", "env=bandit", "env.wrapper=one_of_envs:OneOfVersion",
-            "preset=none", "total_timesteps=300", "eval_freq=150", "n_eval_episodes=3",
-            "torch_threads=1", f"hydra.run.dir={run_dir}"]  # fmt: skip
+    env_args = {
+        "env.id": ["env=bandit", "env.id=one_of_envs:OneOfBandit-v0"],
+        "env.wrapper": ["env=bandit", "env.wrapper=one_of_envs:OneOfVersion"],
+    }[how]
+    args = [f"algo={algo}", *env_args, "preset=none", "total_timesteps=300", "eval_freq=150",
+            "n_eval_episodes=3", "torch_threads=1", f"hydra.run.dir={run_dir}"]  # fmt: skip
     if algo == "hybrid":
         args += ["discrete=dqn", "continuous=sac"]
     path = os.pathsep.join([str(TESTS), os.environ.get("PYTHONPATH", "")])
@@ -197,4 +202,5 @@ def test_pamdp_train_runs_a_one_of_env(algo: str, tmp_path: Path) -> None:
     assert result.returncode == 0, result.stderr
     summary = json.loads((run_dir / "summary.json").read_text())
     assert summary["status"] == "finished" and summary["total_timesteps"] >= 300
-    assert summary["env"] == "PamdpBandit-v0"
+    expected = "one_of_envs:OneOfBandit-v0" if how == "env.id" else "PamdpBandit-v0"
+    assert summary["env"] == expected

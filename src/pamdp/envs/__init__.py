@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import importlib
+
 import gymnasium as gym
 
 #: The paper's benchmark domains, in its order (reports list them first).
@@ -30,12 +32,25 @@ def register_envs() -> None:
         gym.register(id="PamdpBandit-v0", entry_point="pamdp.envs.bandit:ContextualBanditEnv")
 
 
+def find_spec(env_id: str) -> gym.envs.registration.EnvSpec:
+    """``gym.spec(env_id)``, also for the ``"module:EnvId"`` ids ``gym.make`` accepts: the
+    module is imported first, so that an environment it registers is found.
+
+    :raises gymnasium.error.Error: if no such environment is registered.
+    :raises ImportError: if the module cannot be imported.
+    """
+    module, _, name = env_id.rpartition(":")
+    if module:
+        importlib.import_module(module)
+    return gym.spec(name)
+
+
 def success_name(env_id: str) -> str | None:
     """What an environment calls the rate of its ``info["is_success"]`` (Goal-v0:
     ``"P(goal)"``), read from its class's ``metadata["success_name"]`` without making it;
     ``None`` if it does not say or ``env_id`` is not registered."""
     try:
-        creator = gym.envs.registration.load_env_creator(gym.spec(env_id).entry_point)
+        creator = gym.envs.registration.load_env_creator(find_spec(env_id).entry_point)
     except (gym.error.Error, ImportError, AttributeError, ValueError):
         return None
     name = getattr(creator, "metadata", {}).get("success_name")

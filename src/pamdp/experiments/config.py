@@ -13,6 +13,7 @@ from typing import Any
 import gymnasium as gym
 from omegaconf import MISSING, DictConfig, OmegaConf
 
+from pamdp.envs import find_spec
 from pamdp.experiments.methods import METHODS, Method, pair_name, uses_pair
 from pamdp.presets import PRESETS, env_factory, load_preset, sb3_arguments
 from pamdp.save_util import import_object
@@ -212,8 +213,8 @@ def make_env_factory(cfg: DictConfig) -> Callable[[], Any]:
     :raises ConfigError: if ``env.id`` is not a registered environment.
     """
     try:
-        gym.spec(cfg.env.id)
-    except gym.error.Error as e:
+        find_spec(cfg.env.id)
+    except (gym.error.Error, ImportError) as e:
         raise ConfigError(f"env.id={cfg.env.id!r}: {e}") from e
     wrapper = cfg.env.get("wrapper")
     if wrapper is not None:
