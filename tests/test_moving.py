@@ -454,7 +454,7 @@ def test_the_config_group_entries_compose(group: str, env_id: str, algo: str) ->
     from pamdp.experiments import train
 
     with initialize_config_dir(str(train.CONFIG_DIR), version_base="1.3"):
-        cfg = compose("train", overrides=[f"env={group}", f"algo={algo}", "preset=none"])
+        cfg = compose("train", overrides=[f"env={group}", f"algo={algo}"])  # preset=tuned
     cfg = train.apply_preset(cfg)
     train.check_config(cfg)
     assert cfg.env.id == env_id and cfg.env.wrapper is None

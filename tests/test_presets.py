@@ -29,7 +29,8 @@ def compose_train(*overrides: str):
 
 
 def test_every_environment_has_a_preset_file():
-    assert {p.stem for p in PACKAGED} >= {"Platform-v0", "Goal-v0", "PamdpBandit-v0"}
+    registered = {"Platform-v0", "Goal-v0", "Moving-v0", "Sliding-v0", "PamdpBandit-v0"}
+    assert {p.stem for p in PACKAGED} >= registered
 
 
 @pytest.mark.parametrize(("env_id", "pair"), PAIRS)
