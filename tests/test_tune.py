@@ -325,6 +325,25 @@ def test_pruned_trial_stops_training() -> None:
     assert isinstance(pruner, optuna.pruners.MedianPruner)
 
 
+class _PruneFrom(optuna.pruners.BasePruner):
+    """Prunes once a trial has reported at ``step`` or later."""
+
+    def __init__(self, step: int) -> None:
+        self.step = step
+
+    def prune(self, study: optuna.Study, trial: optuna.trial.FrozenTrial) -> bool:
+        return max(trial.intermediate_values, default=-1) >= self.step
+
+
+def test_a_trial_that_reached_its_budget_is_not_pruned() -> None:
+    settings = in_memory_settings(warmup_fraction=0.0, budget=300, eval_freq=150)
+    for prune_from, state in ((300, TrialState.COMPLETE), (150, TrialState.PRUNED)):
+        study = optuna.create_study(direction="maximize", pruner=_PruneFrom(prune_from))
+        study.optimize(T._Objective(settings, own_heartbeat=False), n_trials=1)
+        assert study.trials[0].state == state, prune_from
+    assert max(study.trials[0].intermediate_values) == 150  # the pruned one stopped there
+
+
 def test_median_pruner_prunes_a_poor_trial() -> None:
     settings = in_memory_settings()
     study = optuna.create_study(direction="maximize", pruner=T._make_pruner(settings))

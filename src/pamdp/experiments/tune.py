@@ -791,7 +791,9 @@ class _Objective:
                 return True
             value = float(getattr(evaluation, s.metric))
             trial.report(value, step=int(timesteps))
-            if trial.should_prune():
+            # The evaluation at the end of the budget is the trial's result, not a reason to
+            # throw the finished run away.
+            if timesteps < s.budget and trial.should_prune():
                 pruned.append((int(timesteps), value))
                 return False
             return True
