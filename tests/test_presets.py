@@ -45,7 +45,7 @@ def test_every_packaged_block_builds_its_pair(env_id, pair):
             if key == "policy_kwargs":
                 for name, v in value.items():
                     assert model.policy_kwargs[name] == v
-            elif key in ("learning_rate", "ent_coef"):
+            elif key in ("learning_rate", "ent_coef", "clip_range"):
                 continue  # SB3 turns these into schedules and tensors
             elif key == "train_freq" and isinstance(value, int):
                 assert model.train_freq.frequency == value  # SB3 makes it a TrainFreq

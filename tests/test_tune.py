@@ -145,6 +145,7 @@ def test_study_in_journal_file_resumes_and_writes_a_trainable_preset(tmp_path: P
 
     report = (tmp_path / "out" / "report.md").read_text()
     assert "| COMPLETE | 3 |" in report and "importance.png" in report
+    assert f"--env {ENV} --pair dqn-sac --seeds 5 --first-seed 1" in report  # check on new seeds
     csv = (tmp_path / "out" / "trials.csv").read_text().splitlines()
     assert len(csv) == 4 and "params_discrete.learning_rate" in csv[0]
 

@@ -1167,6 +1167,11 @@ def write_report(study: optuna.Study, output_dir: str | os.PathLike) -> dict[str
             text.rstrip(),
             "```",
             "",
+            f"The best of many trials on {settings['n_seeds']} seed(s) is partly luck: check it "
+            "on new seeds before adopting it, e.g. `python benchmarks/learning.py --env "
+            f"{settings['env_id']} --pair {settings['pair']} --seeds 5 --first-seed "
+            f"{settings['n_seeds']}` once the block is in the preset file.",
+            "",
         ]
     else:
         lines += ["No complete trial yet.", ""]

@@ -21,9 +21,10 @@ ppo-sac:
     policy_kwargs:
       net_arch: [64, 64]
 # dqn-sac: the best trial of `pamdp tune` (docs/tune/platform-dqn-sac/, 9 trials of 30,000 steps,
-# final mean return, seed 0: 1.000, 100 %). Checked on two more seeds: 0.952 (93 %) and 0.751
-# (0 %), so 2 of 3 seeds succeed at this budget. The block the study replaced (hand-set) was at
-# 0.912 and 24 % after 60,000 steps on its one seed.
+# final mean return; 1.000 and 100 % on seed 0 in the study, which ran on an earlier state of
+# the code). Five seeds with the code it was adopted with: final 0.416 / 0.418 / 0.749 / 0.901
+# / 0.876, success 0-10 %: 0 of 5 succeed (README, Results). A lucky single-seed trial; not a
+# good preset yet. The hand-set block it replaced was at 0.912 and 24 % after 60,000 steps.
 dqn-sac:
   n_timesteps: 30000
   hybrid:
@@ -55,3 +56,37 @@ dqn-sac:
     ent_coef: 0.01
     policy_kwargs:
       net_arch: [256, 256]
+# ppo-ppo: the best trial of `pamdp tune` (docs/tune/platform-ppo-ppo/, 16 trials of 60,000 steps,
+# final mean return, seed 0: 0.986 and 95 % over its 20 episodes). Five seeds, final over 100
+# episodes: 0.949 / 0.247 / 0.967 / 0.731 / 0.246, success 81 / 0 / 88 / 0 / 0 %: 0 of 5 reach
+# 90 %, two come close (README, Results). Fast (4 min a run), not reliable.
+ppo-ppo:
+  n_timesteps: 60000
+  hybrid:
+    cycle_steps: [1024, 2048]
+    partner_exploration: both
+    partner_epsilon: 0.25
+  discrete:
+    n_steps: 256
+    batch_size: 32
+    learning_rate: 0.0008681714908017432
+    gamma: 0.98
+    gae_lambda: 0.98
+    n_epochs: 10
+    clip_range: 0.3
+    ent_coef: 0.00044273447567952406
+    max_grad_norm: 1.0
+    policy_kwargs:
+      net_arch: [64, 64]
+  continuous:
+    n_steps: 256
+    batch_size: 64
+    learning_rate: 0.0008534985494991494
+    gamma: 0.95
+    gae_lambda: 0.98
+    n_epochs: 20
+    clip_range: 0.3
+    ent_coef: 8.144261470458165e-06
+    max_grad_norm: 5.0
+    policy_kwargs:
+      net_arch: [64, 64]
