@@ -23,8 +23,8 @@ import numpy as np
 
 
 def train_one(args: tuple) -> dict:
-    (env_id, pair, seed, steps, eval_freq, n_eval, n_final, preset_name, env_wrapper, options,
-     agent_kwargs) = args
+    (env_id, pair, seed, steps, eval_freq, n_eval, n_final, preset_name, preset_file,
+     env_wrapper, options, agent_kwargs) = args
     import torch
 
     torch.set_num_threads(1)
@@ -40,7 +40,7 @@ def train_one(args: tuple) -> dict:
 
     from pamdp.presets import load_preset
 
-    preset = load_preset(env_id, pair, preset_name)
+    preset = load_preset(env_id, pair, preset_name, path=preset_file)
     if env_wrapper is not None:
         preset = dataclasses.replace(preset, env_wrapper=env_wrapper or None)
     kwargs = {**preset.policy_kwargs(**agent_kwargs), **options}
@@ -68,6 +68,8 @@ def main() -> None:
     parser.add_argument("--pair", default="ppo-sac")
     parser.add_argument("--preset", default="tuned", choices=("tuned", "paper", "none"),
                         help="hyperparameters (pamdp.presets); explicit kwargs below win")
+    parser.add_argument("--preset-file", default=None,
+                        help="read the tuned preset from this file (e.g. a study's best.yaml)")
     parser.add_argument("--seeds", type=int, default=3)
     parser.add_argument("--first-seed", type=int, default=0)
     parser.add_argument("--steps", type=int, default=None,
@@ -89,11 +91,13 @@ def main() -> None:
     args = parser.parse_args()
     from pamdp.presets import load_preset
 
-    steps = args.steps or load_preset(args.env, args.pair, args.preset).n_timesteps or 30_000
+    preset = load_preset(args.env, args.pair, args.preset, path=args.preset_file)
+    steps = args.steps or preset.n_timesteps or 30_000
     agent_kwargs = {"discrete": args.discrete_kwargs, "continuous": args.continuous_kwargs}
     jobs = [
         (args.env, args.pair, seed, steps, args.eval_freq, args.eval_episodes,
-         args.final_episodes, args.preset, args.env_wrapper, args.options, agent_kwargs)
+         args.final_episodes, args.preset, args.preset_file, args.env_wrapper, args.options,
+         agent_kwargs)
         for seed in range(args.first_seed, args.first_seed + args.seeds)
     ]
     with multiprocessing.get_context("spawn").Pool(args.jobs) as pool:
@@ -108,7 +112,8 @@ def main() -> None:
     if args.env_wrapper is not None:
         explicit["env_wrapper"] = args.env_wrapper or None
 
-    print(f"\n{args.pair.upper()} on {args.env}, preset={args.preset} {explicit or ''}, "
+    source = f" ({args.preset_file})" if args.preset_file and args.preset == "tuned" else ""
+    print(f"\n{args.pair.upper()} on {args.env}, preset={args.preset}{source} {explicit or ''}, "
           f"{steps} PAMDP steps, {args.seeds} seeds; best of the periodic evaluations "
           f"({args.eval_episodes} episodes every {args.eval_freq} steps), final = "
           f"{args.final_episodes} greedy episodes after training; {speed:.0f} steps/s per run "
