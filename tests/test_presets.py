@@ -165,6 +165,23 @@ def test_the_runner_fills_in_the_preset_and_explicit_settings_win():
     assert explicit.cycle_steps == preset.hybrid["cycle_steps"]  # left null: the preset's
 
 
+def test_the_runner_takes_a_preset_file_such_as_a_studys_best_yaml(tmp_path):
+    best = tmp_path / "best.yaml"
+    best.write_text(
+        "dqn-sac:\n  n_timesteps: 777\n  hybrid: {partner_epsilon: 0.25}\n"
+        "  continuous: {tau: 0.02}\n"
+    )
+    pair = ("env=goal", "discrete=dqn", "continuous=sac")
+    resolved = config.apply_preset(compose_train(*pair, f"preset={best}"))
+    assert resolved.total_timesteps == 777 and resolved.partner_epsilon == 0.25
+    assert dict(resolved.continuous.kwargs) == {"tau": 0.02}
+    assert resolved.env.wrapper is None  # the file has no default block: nothing else applies
+    with pytest.raises(config.ConfigError, match="no block for the pair 'ppo-sac'"):
+        config.apply_preset(compose_train("env=goal", f"preset={best}"))
+    with pytest.raises(config.ConfigError, match=r"preset file .*missing\.yaml does not exist"):
+        config.apply_preset(compose_train(*pair, f"preset={tmp_path / 'missing.yaml'}"))
+
+
 def test_preset_none_and_baselines_use_the_default_budget():
     none = config.apply_preset(compose_train("preset=none"))
     assert none.total_timesteps == config.DEFAULT_TIMESTEPS

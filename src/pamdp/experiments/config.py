@@ -108,15 +108,23 @@ def apply_preset(cfg: DictConfig) -> DictConfig:
         option ``pamdp train`` does not know.
     """
     resolved = OmegaConf.create(OmegaConf.to_container(cfg, resolve=True))
-    if resolved.preset not in PRESETS:
-        raise ConfigError(f"preset={resolved.preset!r} is unknown; choose one of {list(PRESETS)}.")
+    name, path = resolved.preset, None
+    if str(name).endswith((".yaml", ".yml")):
+        name, path = "tuned", name  # a preset file of one's own, e.g. a study's best.yaml
+    elif name not in PRESETS:
+        raise ConfigError(
+            f"preset={name!r} is unknown; choose one of {list(PRESETS)} or give a preset file "
+            "(a path ending in .yaml)."
+        )
     n_timesteps = None
     if uses_pair(resolved.algo.name):
         pair = pair_name(resolved.discrete.name, resolved.continuous.name)
         try:
-            preset = load_preset(resolved.env.id, pair, resolved.preset)
+            preset = load_preset(resolved.env.id, pair, name, path=path)
         except ValueError as e:
             raise ConfigError(f"preset={resolved.preset}: {e}") from e
+        if path is not None and not preset.tuned_pair:
+            raise ConfigError(f"preset={path}: the file has no block for the pair {pair!r}.")
         unknown = sorted(set(preset.hybrid) - set(PRESET_OPTIONS))
         if unknown:
             raise ConfigError(

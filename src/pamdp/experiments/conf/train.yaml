@@ -23,7 +23,8 @@ defaults:
 name: default
 # Hyperparameters of the pair (pamdp.presets): tuned (src/pamdp/hyperparams/<env id>.yaml,
 # the pair's block over the file's default block), paper (SB3 defaults, both partners
-# sampling, equal 2048-step turns: the paper's protocol) or none (pamdp's and SB3's defaults).
+# sampling, equal 2048-step turns: the paper's protocol), none (pamdp's and SB3's defaults), or
+# the path of a preset file of the same format (e.g. a `pamdp tune` study's best.yaml).
 # Explicit settings win: +discrete.kwargs.X=... is merged over the preset's discrete block,
 # and the keys below that are null by default take the preset's value only when left null.
 preset: tuned
