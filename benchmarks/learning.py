@@ -123,7 +123,7 @@ def main() -> None:
     print("|---:|---:|---:|---:|---:|---:|---:|")
     for run, b, bs, f, fs in zip(runs, best, best_success, final, final_success):
         first = next((f"{t:,}" for t, _, sr in run["curve"] if sr >= 0.9), "—")
-        print(f"| {run['seed']} | {b:.3f} | {bs:.2f} | {f:.3f} | {fs:.2f} | {first} | "
+        print(f"| {run['seed']} | {b:.3f} | {bs:.2f} | {f:.3f} | {fs:.3f} | {first} | "
               f"{run['wall'] / 60:.1f} |")
     print()
     print("| metric | mean ± std | IQM |")
