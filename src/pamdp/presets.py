@@ -172,9 +172,9 @@ def read_preset_file(path: str | Path) -> dict[str, dict[str, Any]]:
     import yaml
 
     path = Path(path)
-    if not path.exists() and path.parent.resolve() != preset_directory().resolve():
-        raise ValueError(f"The preset file {path} does not exist.")
     if not path.exists():
+        if path.parent.resolve() != preset_directory().resolve():
+            raise ValueError(f"The preset file {path} does not exist.")
         available = sorted(p.stem for p in preset_directory().glob("*.yaml"))
         raise ValueError(
             f"No tuned preset for this environment: {path} does not exist (presets exist for "
