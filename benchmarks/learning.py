@@ -66,7 +66,8 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--env", default="Platform-v0")
     parser.add_argument("--pair", default="ppo-sac")
-    parser.add_argument("--preset", default="tuned", choices=("tuned", "paper", "none"),
+    parser.add_argument("--preset", default="tuned",
+                        choices=("tuned", "experimental", "paper", "none"),
                         help="hyperparameters (pamdp.presets); explicit kwargs below win")
     parser.add_argument("--preset-file", default=None,
                         help="read the tuned preset from this file (e.g. a study's best.yaml)")

@@ -12,13 +12,24 @@ from hydra import compose, initialize_config_dir
 
 import pamdp
 from pamdp.experiments import config, train
-from pamdp.presets import PRESETS, load_preset, preset_directory, read_preset_file
+from pamdp.presets import (
+    DEFAULT_PAIR,
+    PRESETS,
+    default_pair,
+    experimental_blocks,
+    load_preset,
+    preset_directory,
+    read_preset_file,
+    sb3_arguments,
+)
 
 PACKAGED = sorted(preset_directory().glob("*.yaml"))
 PAIRS = [
-    (path.stem, pair)
+    (path.stem, pair, name)
     for path in PACKAGED
-    for pair in read_preset_file(path)
+    for name, blocks in (("tuned", read_preset_file(path)), ("experimental",
+                                                              experimental_blocks(path)))
+    for pair in blocks
     if pair != "default"
 ]
 
@@ -33,9 +44,9 @@ def test_every_environment_has_a_preset_file():
     assert {p.stem for p in PACKAGED} >= registered
 
 
-@pytest.mark.parametrize(("env_id", "pair"), PAIRS)
-def test_every_packaged_block_builds_its_pair(env_id, pair):
-    preset = load_preset(env_id, pair)
+@pytest.mark.parametrize(("env_id", "pair", "name"), PAIRS)
+def test_every_packaged_block_builds_its_pair(env_id, pair, name):
+    preset = load_preset(env_id, pair, name)
     assert preset.tuned_pair and preset.n_timesteps and preset.n_timesteps > 0
     agent = pamdp.HybridPolicy(preset.env_factory(), **preset.policy_kwargs(), seed=0)
     assert agent.observation_space == preset.make_env().observation_space
@@ -82,6 +93,41 @@ def test_pair_blocks_merge_over_the_default_block(tmp_path):
     assert not other.tuned_pair and other.hybrid["cycle_steps"] == [8, 16]
 
 
+def test_experimental_blocks_are_apart_from_the_tuned_ones(tmp_path):
+    path = tmp_path / "Mine-v0.yaml"
+    path.write_text(
+        yaml.safe_dump(
+            {
+                "default_pair": "dqn-sac",
+                "default": {"hybrid": {"partner_epsilon": 0.1}},
+                "dqn-sac": {"n_timesteps": 500},
+                "experimental": {"ppo-sac": {"n_timesteps": 900, "discrete": {"n_steps": 8}},
+                                 "dqn-sac": {"n_timesteps": 700}},
+            }
+        )
+    )
+    assert set(read_preset_file(path)) == {"default", "dqn-sac"}
+    tuned = load_preset("Mine-v0", "ppo-sac", path=path)
+    assert not tuned.tuned_pair and tuned.n_timesteps is None and tuned.discrete == {}
+    trial = load_preset("Mine-v0", "ppo-sac", "experimental", path=path)
+    assert trial.tuned_pair and trial.n_timesteps == 900 and trial.discrete == {"n_steps": 8}
+    assert trial.hybrid == {"partner_epsilon": 0.1}  # the default block applies to both
+    assert load_preset("Mine-v0", "dqn-sac", "experimental", path=path).n_timesteps == 700
+    assert load_preset("Mine-v0", "dqn-sac", path=path).n_timesteps == 500
+    # a pair with only a tuned block: experimental falls back to it
+    path.write_text(yaml.safe_dump({"dqn-sac": {"n_timesteps": 500}}))
+    assert load_preset("Mine-v0", "dqn-sac", "experimental", path=path).n_timesteps == 500
+
+
+def test_every_environment_names_its_default_pair():
+    assert default_pair("Platform-v0") == "ppo-sac"
+    assert default_pair("Goal-v0") == "dqn-sac"
+    assert default_pair("mypackage:Unknown-v0") == default_pair("Unknown-v0") == DEFAULT_PAIR
+    for path in PACKAGED:
+        discrete, continuous = default_pair(path.stem).split("-")
+        load_preset(path.stem, f"{discrete}-{continuous}")  # a pair the file can load
+
+
 def test_paper_and_none_presets():
     paper = load_preset("Anything-v0", "dqn-sac", "paper")
     assert paper.hybrid == {"partner_exploration": "both", "cycle_steps": 2048}
@@ -115,6 +161,9 @@ def test_the_goal_presets_learn_as_the_published_agents(pair):
         ("ppo-sac: 3", "must be a mapping"),
         ("[1, 2]", "must map 'default' and pair names"),
         ("ppo-sac: {discrete: {a: 1}", "not valid YAML"),
+        ("default_pair: ppo_sac", "default_pair: A pair is written"),
+        ("experimental: [1]", "experimental: must map pair names"),
+        ("experimental: {ppo-sac: {hybird: {}}}", "block 'experimental.ppo-sac': unknown key"),
     ],
 )
 def test_malformed_preset_files_are_refused_naming_the_file(tmp_path, content, message):
@@ -132,13 +181,26 @@ def test_unknown_presets_pairs_and_environments_are_refused():
         load_preset("Platform-v0", "ppo_sac")
     with pytest.raises(ValueError, match="No tuned preset for this environment"):
         load_preset("Unknown-v9", "ppo-sac")
-    assert set(PRESETS) == {"tuned", "paper", "none"}
+    assert set(PRESETS) == {"tuned", "experimental", "paper", "none"}
 
 
 # --- the runner ---------------------------------------------------------------------------------
+def test_the_runner_trains_the_environments_default_pair_unless_one_is_named():
+    for env, pair in (("platform", "ppo-sac"), ("goal", "dqn-sac")):
+        cfg = compose_train(f"env={env}")
+        assert f"{cfg.discrete.name}-{cfg.continuous.name}" == pair
+        assert cfg.algo.label == f"hybrid-{pair}"
+    half = compose_train("env=goal", "discrete=ppo")
+    assert (half.discrete.name, half.continuous.name) == ("ppo", "sac")
+    named = compose_train("env=goal", "discrete=a2c", "continuous=td3")
+    assert named.algo.label == "hybrid-a2c-td3"
+    user = compose_train("env.id=mypackage:Mine-v0")
+    assert user.discrete.name + "-" + user.continuous.name == DEFAULT_PAIR
+
+
 def test_the_runner_fills_in_the_preset_and_explicit_settings_win():
     resolved = config.apply_preset(compose_train("env=goal"))
-    preset = load_preset("Goal-v0", "ppo-sac")
+    preset = load_preset("Goal-v0", "dqn-sac")
     assert resolved.env.wrapper == preset.env_wrapper
     assert resolved.total_timesteps == preset.n_timesteps
     assert resolved.cycle_steps == preset.hybrid["cycle_steps"]
@@ -177,7 +239,7 @@ def test_the_runner_takes_a_preset_file_such_as_a_studys_best_yaml(tmp_path):
     assert dict(resolved.continuous.kwargs) == {"tau": 0.02}
     assert resolved.env.wrapper is None  # the file has no default block: nothing else applies
     with pytest.raises(config.ConfigError, match="no block for the pair 'ppo-sac'"):
-        config.apply_preset(compose_train("env=goal", f"preset={best}"))
+        config.apply_preset(compose_train("env=goal", "discrete=ppo", f"preset={best}"))
     with pytest.raises(config.ConfigError, match=r"preset file .*missing\.yaml does not exist"):
         config.apply_preset(compose_train(*pair, f"preset={tmp_path / 'missing.yaml'}"))
 
@@ -251,3 +313,34 @@ def test_a_preset_may_set_n_envs_and_the_command_line_still_wins(tmp_path, monke
     path.write_text("ppo-sac: {hybrid: {seed: 3}}\n")
     with pytest.raises(config.ConfigError, match=r"sets hybrid\.seed, which pamdp train does not"):
         config.apply_preset(compose_train())
+
+
+def test_a_schedule_written_lin_decays_over_the_whole_learn_call():
+    discrete, continuous = load_preset("PamdpBandit-v0", "ppo-sac", "none").algorithms
+    agent = pamdp.HybridPolicy(
+        "PamdpBandit-v0",
+        discrete=(discrete, sb3_arguments({"learning_rate": "lin_1e-3", "n_steps": 32,
+                                           "batch_size": 32})),
+        continuous=(continuous, sb3_arguments({"learning_rate": "lin_2e-3",
+                                               "learning_starts": 10})),
+        cycle_steps=32,
+        seed=0,
+    )
+    ppo, sac = agent.discrete_model, agent.continuous_model
+    assert ppo.lr_schedule(1.0) == pytest.approx(1e-3)
+    assert sac.lr_schedule(0.5) == pytest.approx(1e-3)
+    rates = []
+
+    def record(policy, timesteps, evaluation):
+        rates.append((ppo.policy.optimizer.param_groups[0]["lr"],
+                      sac.actor.optimizer.param_groups[0]["lr"]))
+        return True
+
+    agent.learn(256, eval_env="PamdpBandit-v0", eval_freq=64, n_eval_episodes=1, callback=record)
+    ppo_rates, sac_rates = zip(*rates[1:])  # after the first updates
+    assert all(a > b for a, b in zip(ppo_rates, ppo_rates[1:])) and ppo_rates[0] < 1e-3
+    assert all(a > b for a, b in zip(sac_rates, sac_rates[1:])) and sac_rates[0] < 2e-3
+    assert ppo_rates[-1] == pytest.approx(0, abs=1e-4)  # its last update at the end of its share
+    with pytest.raises(ValueError, match=r"clip_range='lin_-1'.*'lin_<start>'"):
+        sb3_arguments({"clip_range": "lin_-1"})
+    assert sb3_arguments({"ent_coef": "lin_0.1"}) == {"ent_coef": "lin_0.1"}  # not a schedule key

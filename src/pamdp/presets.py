@@ -2,14 +2,18 @@
 
 A preset says, for one environment and one pair, everything a run needs beyond the choice of
 algorithms: the SB3 keyword arguments of each agent, the pair's coordination (turns, which
-partner explores) and the step budget it was tuned for. Three presets exist:
+partner explores) and the step budget it was tuned for. Four presets exist:
 
-- ``"tuned"``: read from ``pamdp/hyperparams/<env id>.yaml``. Each file has a ``default:`` block
+- ``"tuned"``: read from ``pamdp/hyperparams/<env id>.yaml``. Each file names the environment's
+  ``default_pair`` (what ``pamdp train`` trains when no pair is named), has a ``default:`` block
   that applies to every pair of that environment and one block per pair (``ppo-sac:``), merged
   over the default key by key. Keys of a block: ``n_timesteps``, ``env_wrapper`` (a
   ``module:Class`` wrapper applied to every environment of the run), ``hybrid``
   (:class:`pamdp.HybridPolicy` keyword arguments), ``discrete`` and ``continuous`` (SB3
-  keyword arguments). ``pamdp tune`` writes blocks in this format.
+  keyword arguments). ``pamdp tune`` writes blocks in this format. A pair block at the top
+  level has met its floor on fresh seeds (the docs' results page has the figures).
+- ``"experimental"``: the blocks under the file's ``experimental:`` key, which have not (yet) met
+  a floor on fresh seeds; a pair without one falls back to its ``"tuned"`` block.
 - ``"paper"``: the protocol of the paper's reference implementation, for every environment and
   pair: SB3's defaults, both partners sampling (``partner_exploration="both"``) and equal
   turns of 2048 steps.
@@ -27,20 +31,28 @@ from __future__ import annotations
 
 import copy
 import importlib
+import math
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import gymnasium as gym
 
 from pamdp.save_util import import_object
 
+if TYPE_CHECKING:
+    from stable_baselines3.common.utils import LinearSchedule
+
 #: The names :func:`load_preset` accepts.
-PRESETS = ("tuned", "paper", "none")
+PRESETS = ("tuned", "experimental", "paper", "none")
 #: The keys a preset block may have.
 BLOCK_KEYS = ("n_timesteps", "env_wrapper", "hybrid", "discrete", "continuous")
+#: The top-level keys of a preset file that are not blocks.
+FILE_KEYS = ("default_pair", "experimental")
+#: The pair ``pamdp train`` trains on an environment whose preset file names none.
+DEFAULT_PAIR = "ppo-sac"
 _PAPER: dict[str, Any] = {
     "hybrid": {"partner_exploration": "both", "cycle_steps": 2048},
 }
@@ -50,7 +62,7 @@ _PAPER: dict[str, Any] = {
 class Preset:
     """The settings of one pair on one environment (see the module docstring).
 
-    :param name: which preset (``"tuned"``, ``"paper"``, ``"none"``).
+    :param name: which preset (``"tuned"``, ``"experimental"``, ``"paper"``, ``"none"``).
     :param env_id: the environment.
     :param pair: ``"<discrete>-<continuous>"``, e.g. ``"ppo-sac"``.
     :param n_timesteps: the PAMDP-step budget the preset was made for, or ``None``.
@@ -59,8 +71,8 @@ class Preset:
     :param discrete: SB3 keyword arguments of the discrete agent.
     :param continuous: SB3 keyword arguments of the continuous agent.
     :param source: the file it was read from, or ``None``.
-    :param tuned_pair: whether the file has a block for this pair (otherwise only its
-        ``default:`` block applied).
+    :param tuned_pair: whether the file has a block for this pair in the preset's section
+        (otherwise only its ``default:`` block applied).
     """
 
     name: str
@@ -143,32 +155,66 @@ def load_preset(
 
     :param env_id: a registered environment id (``"Platform-v0"``).
     :param pair: ``"<discrete>-<continuous>"`` (``"ppo-sac"``).
-    :param name: ``"tuned"``, ``"paper"`` or ``"none"``.
-    :param path: read the tuned preset from this file instead of the packaged one.
+    :param name: ``"tuned"``, ``"experimental"``, ``"paper"`` or ``"none"``.
+    :param path: read the preset from this file instead of the packaged one.
     :raises ValueError: for an unknown preset name, a malformed pair, a missing tuned-preset
         file, or a file whose blocks have unknown keys or values of the wrong type.
     """
     if name not in PRESETS:
         raise ValueError(f"Unknown preset {name!r}; choose one of {list(PRESETS)}.")
-    if pair.count("-") != 1 or not all(pair.split("-")):
-        raise ValueError(
-            f"A pair is written '<discrete>-<continuous>' (e.g. 'ppo-sac'), got {pair!r}."
-        )
+    check_pair(pair)
     if name == "none":
         return Preset(name, env_id, pair)
     if name == "paper":
         return Preset(name, env_id, pair, **copy.deepcopy(_PAPER))
     source = Path(path) if path is not None else preset_file(env_id)
     blocks = read_preset_file(source)
-    merged = _merge(blocks.get("default", {}), blocks.get(pair, {}))
-    return Preset(name, env_id, pair, **merged, source=source, tuned_pair=pair in blocks)
+    block = blocks.get(pair)
+    if name == "experimental":
+        block = experimental_blocks(source).get(pair, block)
+    merged = _merge(blocks.get("default", {}), block or {})
+    return Preset(name, env_id, pair, **merged, source=source, tuned_pair=block is not None)
+
+
+def check_pair(pair: str) -> str:
+    """``pair`` if it is written ``"<discrete>-<continuous>"``.
+
+    :raises ValueError: otherwise.
+    """
+    if not isinstance(pair, str) or pair.count("-") != 1 or not all(pair.split("-")):
+        raise ValueError(
+            f"A pair is written '<discrete>-<continuous>' (e.g. 'ppo-sac'), got {pair!r}."
+        )
+    return pair
+
+
+def default_pair(env_id: str) -> str:
+    """The pair ``pamdp train`` trains on ``env_id`` when none is named: the ``default_pair``
+    of its packaged preset file, else :data:`DEFAULT_PAIR`.
+
+    :raises ValueError: if the preset file is malformed.
+    """
+    path = preset_file(env_id.rpartition(":")[2])  # "module:Id" names a user's environment
+    if not path.exists():
+        return DEFAULT_PAIR
+    return _read_file(path).get("default_pair", DEFAULT_PAIR)
 
 
 def read_preset_file(path: str | Path) -> dict[str, dict[str, Any]]:
-    """The blocks of a preset file, checked.
+    """The ``default`` block and the pair blocks (``"tuned"``) of a preset file, checked.
 
     :raises ValueError: naming the file and the problem.
     """
+    document = _read_file(path)
+    return {key: block for key, block in document.items() if key not in FILE_KEYS}
+
+
+def experimental_blocks(path: str | Path) -> dict[str, dict[str, Any]]:
+    """The pair blocks under a preset file's ``experimental:`` key, checked."""
+    return _read_file(path).get("experimental", {})
+
+
+def _read_file(path: str | Path) -> dict[str, Any]:
     import yaml
 
     path = Path(path)
@@ -186,8 +232,20 @@ def read_preset_file(path: str | Path) -> dict[str, dict[str, Any]]:
         raise ValueError(f"{path} is not valid YAML: {e}") from e
     if not isinstance(blocks, dict):
         raise ValueError(f"{path} must map 'default' and pair names to blocks.")
-    for pair, block in blocks.items():
-        _check_block(path, pair, block)
+    pair = blocks.get("default_pair", DEFAULT_PAIR)
+    try:
+        check_pair(pair)
+    except ValueError as e:
+        raise ValueError(f"{path}, default_pair: {e}") from None
+    experimental = blocks.setdefault("experimental", {}) or {}
+    blocks["experimental"] = experimental
+    if not isinstance(experimental, dict):
+        raise ValueError(f"{path}, experimental: must map pair names to blocks.")
+    for name, block in blocks.items():
+        if name not in FILE_KEYS:
+            _check_block(path, name, block)
+    for name, block in experimental.items():
+        _check_block(path, f"experimental.{name}", block)
     return blocks
 
 
@@ -223,7 +281,41 @@ def _tuples(value: Any) -> Any:
     return tuple(value) if isinstance(value, list) else value
 
 
+#: SB3 arguments that take a schedule, written ``lin_<start>`` in presets and configurations.
+SCHEDULE_KEYS = ("learning_rate", "clip_range", "clip_range_vf")
+
+
 def sb3_arguments(kwargs: Mapping[str, Any]) -> dict[str, Any]:
     """Keyword arguments read from YAML, ready for SB3: YAML has no tuples, and SB3 wants some
-    top-level arguments (``train_freq``) as tuples, so top-level lists become tuples."""
-    return {k: _tuples(copy.deepcopy(v)) for k, v in kwargs.items()}
+    top-level arguments (``train_freq``) as tuples, so top-level lists become tuples; and
+    ``"lin_<start>"`` for a schedule (:data:`SCHEDULE_KEYS`, rl-zoo3's notation) becomes a
+    linear decay from ``start`` to 0 over the run (over the agent's share of a
+    :meth:`pamdp.HybridPolicy.learn` call, whose schedules run over the whole call).
+
+    :raises ValueError: for a ``lin_`` value that is not ``lin_`` and a positive number.
+    """
+    arguments = {}
+    for key, value in kwargs.items():
+        if key in SCHEDULE_KEYS and isinstance(value, str) and value.startswith("lin_"):
+            value = linear_schedule(key, value)
+        arguments[key] = _tuples(copy.deepcopy(value))
+    return arguments
+
+
+def linear_schedule(key: str, value: str) -> LinearSchedule:
+    """``"lin_<start>"`` as SB3's linear schedule from ``start`` to 0.
+
+    :raises ValueError: naming ``key`` if ``start`` is not a positive finite number.
+    """
+    from stable_baselines3.common.utils import LinearSchedule  # not on `import pamdp` (torch)
+
+    try:
+        start = float(value[len("lin_"):])
+    except ValueError:
+        start = math.nan
+    if not (math.isfinite(start) and start > 0):
+        raise ValueError(
+            f"{key}={value!r}: a schedule is written 'lin_<start>' with a positive start, e.g. "
+            "'lin_3e-4' (a linear decay to 0 over the run)."
+        )
+    return LinearSchedule(start, 0.0, 1.0)

@@ -73,6 +73,7 @@ from pamdp.experiments.rundir import (
     write_job_marker,
     write_json,
 )
+from pamdp.presets import default_pair
 from pamdp.save_util import atomic_write_text
 
 try:
@@ -88,6 +89,12 @@ if not OmegaConf.has_resolver("pamdp_variant"):
     OmegaConf.register_new_resolver(
         "pamdp_variant",
         lambda *, _root_: variant_dir(_root_.hydra.sweep.dir, _root_.hydra.overrides.task),
+    )
+if not OmegaConf.has_resolver("pamdp_default_pair"):
+    # conf/{discrete,continuous}/auto.yaml: the half of the environment's default pair.
+    OmegaConf.register_new_resolver(
+        "pamdp_default_pair",
+        lambda role, *, _root_: default_pair(_root_.env.id).split("-")[role == "continuous"],
     )
 
 

@@ -1,9 +1,9 @@
-# Presets for Goal-v0 (see pamdp.presets): the `default` block applies to every pair, each
-# pair's block is merged over it. Regenerate the figures with
-#   python benchmarks/learning.py --env Goal-v0 --pair PAIR --seeds 5 --final-episodes 1000
-# Every preset learns as the published Goal agents (MP-DQN, Hybrid-SAC) do: from the 17
-# features scaled to [-1, 1] and from reward / 50 (a goal pays 50; evaluations stay unscaled).
-# No parameter priors.
+# Presets for Goal-v0 (pamdp.presets). Figures of every block: docs, Results. Check a block with
+#   python benchmarks/learning.py --env Goal-v0 --pair PAIR --first-seed 100 --seeds 5 \
+#       --final-episodes 1000
+# Every block learns as the published Goal agents (MP-DQN, Hybrid-SAC) do: from the 17 features
+# scaled to [-1, 1] and from reward / 50 (a goal pays 50; evaluations stay unscaled).
+default_pair: dqn-sac
 default:
   env_wrapper: pamdp.wrappers.goal_features:scaled_goal_features
   hybrid:
@@ -11,11 +11,7 @@ default:
     partner_epsilon: 0.1
     cycle_steps: [512, 1024]
     reward_scale: 0.02
-# dqn-sac: the best trial of `pamdp tune` (docs/tune/goal-dqn-sac/, 10 trials of 40,000 steps,
-# P(goal) 0.64 on seed 0), trained for 150,000 steps. Five seeds, final P(goal) over 1,000
-# episodes: 0.806 / 0.78 / 0.78 / 0.79 / 0.61, mean 0.754 (README, Results); better on every
-# seed than the hand-set block it replaced (the SAC settings of the public single-file
-# Hybrid-SAC, below for ppo-sac), which ended at 0.714 +- 0.072.
+# dqn-sac: the best trial of the pamdp tune study docs/tune/goal-dqn-sac/, trained for 150,000 steps.
 dqn-sac:
   n_timesteps: 150000
   hybrid:
@@ -47,30 +43,28 @@ dqn-sac:
     ent_coef: 0.01
     policy_kwargs:
       net_arch: [64, 64]
-# ppo-sac: one exploratory seed (the same settings), stopped at 130,000 steps: P(goal) 0.31 in
-# its periodic evaluation, rising slowly.
-ppo-sac:
-  n_timesteps: 150000
-  discrete:
-    gamma: 0.95
-    n_steps: 512
-    batch_size: 64
-    ent_coef: 0.01
-  # The SAC settings of the public single-file Hybrid-SAC for Goal: discount 0.95, a small
-  # replay buffer, fast target updates, 5,000 warm-up steps, one hidden layer of 256.
-  continuous:
-    gamma: 0.95
-    learning_rate: 0.001
-    batch_size: 128
-    buffer_size: 20000
-    learning_starts: 5000
-    tau: 0.1
-    ent_coef: auto_0.1
-    policy_kwargs:
-      net_arch: [256]
-# ppo-ppo: with the scaled features and rewards, one exploratory seed stayed at -6.2 (always
-# shooting from the start) until it was stopped at 80,000 steps; unscaled, 0.028 after 400,000.
-ppo-ppo:
-  n_timesteps: 400000
-  discrete:
-    ent_coef: 0.01
+# Blocks that have not met a floor on fresh seeds (preset=experimental).
+experimental:
+  # ppo-sac: hand-set, the SAC settings of the public single-file Hybrid-SAC for Goal.
+  ppo-sac:
+    n_timesteps: 150000
+    discrete:
+      gamma: 0.95
+      n_steps: 512
+      batch_size: 64
+      ent_coef: 0.01
+    continuous:
+      gamma: 0.95
+      learning_rate: 0.001
+      batch_size: 128
+      buffer_size: 20000
+      learning_starts: 5000
+      tau: 0.1
+      ent_coef: auto_0.1
+      policy_kwargs:
+        net_arch: [256]
+  # ppo-ppo: hand-set (SB3 defaults, discrete entropy bonus).
+  ppo-ppo:
+    n_timesteps: 400000
+    discrete:
+      ent_coef: 0.01

@@ -1,6 +1,6 @@
 # `pamdp train`: one run, or with -m a sweep of runs (one per combination of the values).
 #
-#   pamdp train                                          # the default: hybrid PPO-SAC on Platform
+#   pamdp train                                          # Platform's default pair (PPO-SAC)
 #   pamdp train env=goal discrete=dqn continuous=sac seed=3 total_timesteps=200000
 #   pamdp train +discrete.kwargs.learning_rate=3e-4      # any SB3 constructor argument
 #   pamdp train -m discrete=dqn,ppo continuous=sac,td3 seed='range(5)'
@@ -12,9 +12,10 @@ defaults:
   - train_schema
   - env: platform
   - algo: hybrid
-  # The default pair, PPO-SAC, with its tuned preset (how the pairs compare: README, Results).
-  - discrete: ppo
-  - continuous: sac
+  # The environment's default pair (`default_pair` in its preset file; PPO-SAC on Platform),
+  # each half replaced by naming it (discrete=dqn).
+  - discrete: auto
+  - continuous: auto
   # -m runs jobs in local processes, one per core (hydra.launcher.n_jobs=N for fewer).
   - override hydra/launcher: joblib
   - _self_
