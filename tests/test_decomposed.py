@@ -23,8 +23,10 @@ import gymnasium as gym
 import numpy as np
 import pytest
 from gymnasium import spaces
+from gymnasium.utils.env_checker import check_env
 from gymnasium.wrappers import FlattenObservation
 
+import one_of_envs  # noqa: F401  (registers the OneOf versions)
 import pamdp  # noqa: F401  (registers Platform-v0)
 from pamdp.wrappers.decomposed import PamdpToMdp
 
@@ -509,3 +511,80 @@ def test_platform_matches_plain_env() -> None:
         if term_p or trunc_p:
             break
     assert steps >= 2
+
+
+# ---------------------------------------------------------------- Gymnasium's contract
+
+ENV_IDS = ("Platform-v0", "Goal-v0", "Moving-v0", "Sliding-v0", "PamdpBandit-v0")
+ONE_OF_IDS = ("OneOfPlatform-v0", "OneOfBandit-v0")
+#: What check_env may say about any PamdpToMdp: that it is a wrapper, and that the PAMDP's own
+#: parameter boxes are not in [-1, 1]; and, for Goal, that observations may leave their box.
+EXPECTED_WARNINGS = (
+    "is different from the unwrapped version",
+    "we recommend using a symmetric and normalized space",
+    "is not within the observation space",
+)
+
+
+@pytest.mark.parametrize("env_id", ENV_IDS + ONE_OF_IDS)
+def test_check_env_passes(env_id: str, recwarn: pytest.WarningsRecorder) -> None:
+    check_env(PamdpToMdp(gym.make(env_id), gamma=0.99))
+    unexpected = [
+        str(w.message) for w in recwarn if not any(e in str(w.message) for e in EXPECTED_WARNINGS)
+    ]
+    assert unexpected == []
+
+
+@pytest.mark.parametrize("env_id", ENV_IDS + ONE_OF_IDS)
+def test_sampled_actions_step_like_their_short_forms(env_id: str) -> None:
+    """A sampled ``(k, (θ_0, ..))`` is read as ``k`` in the discrete phase and as ``θ_k`` in the
+    parameter phase of ``k``: the same transitions as the short forms."""
+    sampled, short = (PamdpToMdp(gym.make(env_id), gamma=0.9) for _ in range(2))
+    sampled.reset(seed=5)
+    short.reset(seed=5)
+    sampled.action_space.seed(5)
+    pamdp_steps = 0
+    for _ in range(60):
+        action = sampled.action_space.sample()
+        assert action in sampled.action_space
+        k = short.phase
+        short_form = action[0] if k == -1 else action[1][k]
+        step_s = sampled.step(action)
+        step_c = short.step(short_form)
+        np.testing.assert_array_equal(step_s[0], step_c[0])
+        assert step_s[1:4] == step_c[1:4]
+        pamdp_steps += k != -1
+        if step_s[2] or step_s[3]:
+            sampled.reset(seed=6)
+            short.reset(seed=6)
+    assert pamdp_steps == 30
+
+
+def test_sampled_pair_parameter_phase_reads_only_its_own_parameters() -> None:
+    base = FinitePamdp()
+    env = PamdpToMdp(base)
+    env.reset(options={"state": 0})
+    env.step((2, full_params(0, CANDIDATES[0][1])))  # k = 2; the parameters are ignored
+    assert env.phase == 2 and base.received == []
+    theta = CANDIDATES[2][2]
+    env.step((0, full_params(2, theta)))  # k = 0 is ignored in the parameter phase of 2
+    k, params = base.received[-1]
+    assert k == 2
+    np.testing.assert_array_equal(params[2], theta)
+
+
+@pytest.mark.parametrize(
+    "action",
+    ["two", None, [1, [2, 3]], (True, full_params(0, CANDIDATES[0][0])), np.arange(40.0)],
+)
+def test_wrong_actions_get_one_line_errors_naming_the_phase(action: Any) -> None:
+    env = PamdpToMdp(FinitePamdp())
+    env.reset(options={"state": 0})
+    with pytest.raises(ValueError, match=r"^In the discrete phase ") as info:
+        env.step(action)
+    assert "\n" not in str(info.value)
+    env.step(0)
+    with pytest.raises(ValueError, match=r"^In the parameter phase of action 0 ") as info:
+        env.step(action)
+    assert "\n" not in str(info.value)
+    assert "(2,)" in str(info.value)

@@ -20,7 +20,7 @@ from pamdp.envs.contract import action_index
 from pamdp.spaces import one_of_parameter_boxes
 
 
-class SharedParameters(gym.ActionWrapper):
+class SharedParameters(gym.ActionWrapper, gym.utils.RecordConstructorArgs):
     """Expose an environment with one parameter ``Box`` shared by all actions,
     ``Tuple(Discrete(K), Box(P))``, as ``Tuple(Discrete(K), Tuple(Box_0, ..., Box_{K-1}))``.
 
@@ -57,6 +57,9 @@ class SharedParameters(gym.ActionWrapper):
         action_parameters: Sequence[Sequence[int]] | None = None,
         fill: float = 0.0,
     ) -> None:
+        gym.utils.RecordConstructorArgs.__init__(
+            self, action_parameters=action_parameters, fill=fill
+        )
         super().__init__(env)
         space = env.action_space
         if not (
@@ -102,7 +105,7 @@ class SharedParameters(gym.ActionWrapper):
         return k, vector
 
 
-class OneOfParameters(gym.ActionWrapper):
+class OneOfParameters(gym.ActionWrapper, gym.utils.RecordConstructorArgs):
     """Expose an environment whose action space is Gymnasium's ``OneOf((S_0, ..., S_{K-1}))``
     as ``Tuple(Discrete(K), Tuple(Box_0, ..., Box_{K-1}))``.
 
@@ -134,6 +137,7 @@ class OneOfParameters(gym.ActionWrapper):
     """
 
     def __init__(self, env: gym.Env) -> None:
+        gym.utils.RecordConstructorArgs.__init__(self)
         super().__init__(env)
         space = env.action_space
         if not isinstance(space, spaces.OneOf):

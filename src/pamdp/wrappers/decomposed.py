@@ -14,6 +14,11 @@ from pamdp.wrappers.adapters import as_pamdp_env
 DISCRETE_PHASE = -1
 
 
+def one_line(value: Any) -> str:
+    """``repr(value)`` on one line (NumPy splits long arrays over several)."""
+    return " ".join(repr(value).split())
+
+
 def check_box_observation_space(space: spaces.Space, what: str) -> spaces.Box:
     """Return ``space`` if it is a flat ``Box``, else raise a ``TypeError`` naming ``what``."""
     if not (isinstance(space, spaces.Box) and len(space.shape) == 1):
@@ -24,7 +29,7 @@ def check_box_observation_space(space: spaces.Space, what: str) -> spaces.Box:
     return space
 
 
-class PamdpToMdp(gym.Wrapper):
+class PamdpToMdp(gym.Wrapper, gym.utils.RecordConstructorArgs):
     """Turn a PAMDP into the equivalent MDP that alternates discrete and parameter decisions.
 
     Each PAMDP step ``(k, θ)`` becomes two steps of this environment:
@@ -35,6 +40,13 @@ class PamdpToMdp(gym.Wrapper):
     2. in the *parameter phase* (phase ``k``) the action is the parameter array of action
        ``k`` (an element of ``action_space[1][k]``); ``(k, θ)`` is submitted to the wrapped
        PAMDP, whose reward, next state and end flags are returned, back in phase ``-1``.
+
+    :attr:`action_space` is the PAMDP's ``Tuple(Discrete(K), Tuple(Box_0..Box_{K-1}))`` (a
+    ``OneOf`` environment's too, after :func:`~pamdp.wrappers.as_pamdp_env`), and both phases
+    accept any of its elements ``(k, (θ_0, ..., θ_{K-1}))``, reading only the half they need:
+    the discrete phase reads ``k`` and the parameter phase of ``k`` reads ``θ_k``. So
+    ``env.step(env.action_space.sample())`` is a valid step in either phase, and Gymnasium's
+    ``check_env`` passes. The short forms above (``k`` alone, ``θ`` alone) are what agents send.
 
     Observations are ``[phase, *state]`` (float32). With ``gamma`` given, the parameter step's
     reward is scaled by ``γ^{-1/2}`` and :attr:`discount` is ``γ^{1/2}``: then the decomposed
@@ -59,12 +71,16 @@ class PamdpToMdp(gym.Wrapper):
         >>> obs, r, terminated, truncated, info = env.step([300.0])   # ... and hop 300
         >>> obs[0]
         np.float32(-1.0)
+        >>> obs, *_ = env.step(env.action_space.sample())   # a sampled action is valid too
+        >>> int(obs[0]) in (0, 1, 2)
+        True
 
     Reference: the decomposition of a parameterised action into a discrete and a parameter
     decision follows Masson, Ranchod & Konidaris (2016), AAAI.
     """
 
     def __init__(self, env: gym.Env, gamma: float | None = None) -> None:
+        gym.utils.RecordConstructorArgs.__init__(self, gamma=gamma)
         env = as_pamdp_env(env)  # a OneOf environment gets its adapter inside this wrapper
         super().__init__(env)
         self.layout = check_pamdp_action_space(env.action_space)
@@ -100,18 +116,13 @@ class PamdpToMdp(gym.Wrapper):
     def step(self, action: Any) -> tuple[np.ndarray, SupportsFloat, bool, bool, dict[str, Any]]:
         if self._state is None:
             raise RuntimeError("Call reset() before step().")
+        pair = self._as_pair(action)
         if self.phase == DISCRETE_PHASE:
-            k = self._discrete_action(action)
+            k = self._discrete_action(action if pair is None else pair[0])
             self.phase = k
             return self._observation(), 0.0, False, False, {"phase": k}
         k = self.phase
-        box = self.action_space[1][k]
-        theta = np.asarray(action, dtype=box.dtype)
-        if theta.shape != box.shape:
-            raise ValueError(
-                f"In the parameter phase of action {k} the action must be its parameters, an "
-                f"array of shape {box.shape} (an element of {box!r}); got shape {theta.shape}."
-            )
+        theta = self._parameters(k, action if pair is None else pair[1][k])
         params = tuple(theta if j == k else filler for j, filler in enumerate(self._fillers))
         state, reward, terminated, truncated, info = self.env.step((k, params))
         self._state = np.asarray(state)
@@ -119,17 +130,50 @@ class PamdpToMdp(gym.Wrapper):
         reward = float(reward) * self._reward_scale
         return self._observation(), reward, terminated, truncated, {**info, "phase": self.phase}
 
+    def _as_pair(self, action: Any) -> tuple[Any, tuple[Any, ...]] | None:
+        """``action`` if it is an element ``(k, (θ_0, ..., θ_{K-1}))`` of the action space's
+        shape (``k`` an integer), else ``None`` (a short form, or a wrong action)."""
+        if (
+            isinstance(action, tuple)
+            and len(action) == 2
+            and isinstance(action[0], (int, np.integer))
+            and not isinstance(action[0], (bool, np.bool_))
+            and isinstance(action[1], tuple)
+            and len(action[1]) == self.layout.n_actions
+        ):
+            return action
+        return None
+
     def _discrete_action(self, action: Any) -> int:
-        k = np.asarray(action)
+        expected = f"one integer in [0, {self.layout.n_actions}) or an action-space element"
+        try:
+            k = np.asarray(action)
+        except ValueError:  # a ragged sequence
+            k = np.asarray(None)
         if k.size != 1 or not np.issubdtype(k.dtype, np.integer):
             raise ValueError(
-                f"In the discrete phase the action must be one integer in [0, "
-                f"{self.layout.n_actions}), got {action!r}."
+                f"In the discrete phase the action must be {expected}, got {one_line(action)}."
             )
         k = int(k.reshape(()))
         if not 0 <= k < self.layout.n_actions:
             raise ValueError(
-                f"Discrete action {k} is out of range: expected an integer in [0, "
-                f"{self.layout.n_actions})."
+                f"In the discrete phase, action {k} is out of range: expected {expected}."
             )
         return k
+
+    def _parameters(self, k: int, action: Any) -> np.ndarray:
+        box = self.action_space[1][k]
+        expected = (
+            f"its parameters, an array of shape {box.shape} (an element of {box!r}), or an "
+            "action-space element"
+        )
+        try:
+            theta = np.asarray(action, dtype=box.dtype)
+        except (TypeError, ValueError):  # a ragged sequence, a string, None
+            theta = None
+        if theta is None or theta.shape != box.shape:
+            got = "a value that is not a numeric array" if theta is None else f"shape {theta.shape}"
+            raise ValueError(
+                f"In the parameter phase of action {k} the action must be {expected}; got {got}."
+            )
+        return theta
