@@ -1,18 +1,19 @@
-"""What every pamdp agent is: :class:`PamdpAgent` (the ``learn``/``predict``/``evaluate``/
-``save`` contract of :class:`pamdp.HybridPolicy` and the baselines), the evaluation callback
-protocol, and the small pieces every agent's constructor and ``learn`` use."""
+"""What every pamdp agent is: :class:`PamdpAgent` (the ``learn``/``predict``/``save``/``load``/
+``evaluate`` contract of :class:`pamdp.HybridPolicy` and the baselines), and the small pieces
+every agent's constructor and ``learn`` use."""
 
 from __future__ import annotations
 
-import numbers
+from abc import ABC, abstractmethod
 from collections.abc import Callable
 from pathlib import Path
-from typing import Any, Protocol
+from typing import Any
 
 import gymnasium as gym
 import numpy as np
 
-from pamdp.evaluation import Evaluation, evaluate_pamdp_policy
+from pamdp.evaluation import evaluate_pamdp_policy
+from pamdp.evaluation_types import Evaluation, EvaluationCallback
 from pamdp.wrappers.adapters import as_pamdp_env
 
 #: An environment as agents take it: a registered id, an instance, or a function making one.
@@ -39,22 +40,6 @@ def make_env(env: EnvSpec) -> gym.Env:
     return as_pamdp_env(made)
 
 
-def positive_int(name: str, value: Any) -> int:
-    """``value`` as an ``int`` if it is a positive whole number (``100``, ``np.int64(100)``,
-    ``1e5``; not ``1.5``, ``True`` or ``"100"``).
-
-    :raises ValueError: naming ``name`` and the value otherwise.
-    """
-    if (
-        isinstance(value, numbers.Real)
-        and not isinstance(value, bool)
-        and float(value).is_integer()
-        and value >= 1
-    ):
-        return int(value)
-    raise ValueError(f"{name} must be a positive integer, got {value!r}.")
-
-
 def make_progress_bar(total: int, unit: str = "step") -> Any:
     """A tqdm bar over ``total`` PAMDP steps (``unit="step"``) or episodes
     (``unit="episode"``).
@@ -68,29 +53,50 @@ def make_progress_bar(total: int, unit: str = "step") -> Any:
     return tqdm(total=total, unit=unit, desc="PAMDP steps" if unit == "step" else "episodes")
 
 
-class EvaluationCallback(Protocol):
-    """``callback(agent, timesteps, evaluation)`` after each evaluation; ``False`` stops."""
+class PamdpAgent(ABC):
+    """What every pamdp agent promises: train with :meth:`learn`, act with :meth:`predict`,
+    round-trip through :meth:`save` and :meth:`load`, and be scored with :meth:`evaluate` (done
+    here in terms of ``predict``).
 
-    def __call__(self, agent: Any, timesteps: int, evaluation: Evaluation) -> bool | None: ...
-
-
-class PamdpAgent:
-    """What every pamdp agent shares: evaluation in terms of its ``predict``.
-
-    Subclasses (:class:`pamdp.HybridPolicy`, the baselines) implement
-    ``predict(observation, deterministic) -> (action, None)`` and ``save``, and keep
-    ``eval_history``, the ``(timesteps, Evaluation)`` pairs of the last ``learn`` call.
+    Subclasses (:class:`pamdp.HybridPolicy`, the baselines) implement the four abstract methods
+    and keep ``eval_history``, the ``(timesteps, Evaluation)`` pairs of the last ``learn`` call,
+    and ``num_timesteps``, the PAMDP steps trained so far. ``tests/test_agent_contract.py``
+    checks the contract on every agent.
     """
 
     eval_history: list[tuple[int, Evaluation]]
     seed: int | None
     num_timesteps: int  # PAMDP steps trained so far
 
-    def predict(self, observation: Any, deterministic: bool = True) -> tuple[Any, Any]:
-        raise NotImplementedError
+    @abstractmethod
+    def learn(
+        self,
+        total_timesteps: int,
+        *,
+        eval_env: EnvSpec | None = None,
+        eval_freq: int = 10_000,
+        n_eval_episodes: int = 10,
+        eval_log_path: str | Path | None = None,
+        callback: EvaluationCallback | None = None,
+        progress_bar: bool = False,
+    ) -> PamdpAgent:
+        """Train for ``total_timesteps`` PAMDP steps, evaluating every ``eval_freq`` steps in
+        ``eval_env`` (if given) into :attr:`eval_history` and ``eval_log_path``; ``callback``
+        returning ``False`` after an evaluation stops training. Returns ``self``."""
 
+    @abstractmethod
+    def predict(self, observation: Any, deterministic: bool = True) -> tuple[Any, Any]:
+        """``(action, None)``: the PAMDP action ``(k, params)`` for one observation, or a list
+        of them for a batch ``(n, obs_dim)``."""
+
+    @abstractmethod
     def save(self, path: str | Path) -> None:
-        raise NotImplementedError
+        """Save the agent to one zip file that :meth:`load` reads back."""
+
+    @classmethod
+    @abstractmethod
+    def load(cls, path: str | Path, env: EnvSpec | None = None, **kwargs: Any) -> PamdpAgent:
+        """The agent saved at ``path``, acting (and able to go on training) in ``env``."""
 
     def _observation_batch(self, observation: Any) -> tuple[np.ndarray, bool]:
         """``observation`` as a float32 batch ``(n, obs_dim)``, and whether it was one state.

@@ -8,17 +8,24 @@ import math
 import os
 import time
 from collections.abc import Callable
-from dataclasses import dataclass
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import gymnasium as gym
 import numpy as np
 
+from pamdp.checks import positive_int
+from pamdp.evaluation_types import EvaluatedAgent, Evaluation, EvaluationCallback
 from pamdp.save_util import atomic_write_text
 
-if TYPE_CHECKING:
-    from pamdp.base import EvaluationCallback, PamdpAgent
+__all__ = [
+    "EVAL_COLUMNS",
+    "EvalLog",
+    "Evaluation",
+    "PeriodicEvaluation",
+    "evaluate_pamdp_policy",
+    "read_eval_csv",
+]
 
 #: The columns of ``eval.csv``, in order.
 EVAL_COLUMNS = (
@@ -31,35 +38,6 @@ EVAL_COLUMNS = (
 )
 
 
-@dataclass(frozen=True)
-class Evaluation:
-    """The outcome of evaluating a policy for a number of episodes.
-
-    ``success_rate`` is the fraction of episodes whose last ``info`` had a true
-    ``"is_success"`` (the SB3 convention), or NaN if the environment never reports it.
-    """
-
-    returns: np.ndarray
-    lengths: np.ndarray
-    successes: np.ndarray
-
-    @property
-    def mean_return(self) -> float:
-        return float(np.mean(self.returns))
-
-    @property
-    def std_return(self) -> float:
-        return float(np.std(self.returns))
-
-    @property
-    def success_rate(self) -> float:
-        return float(np.mean(self.successes)) if self.successes.size else float("nan")
-
-    @property
-    def mean_length(self) -> float:
-        return float(np.mean(self.lengths))
-
-
 def evaluate_pamdp_policy(
     act: Callable[[Any], Any], env: gym.Env, n_episodes: int, seed: int | None = None
 ) -> Evaluation:
@@ -70,8 +48,7 @@ def evaluate_pamdp_policy(
     :param n_episodes: how many episodes; at least 1.
     :param seed: seed of the first reset; ``None`` continues the environment's own stream.
     """
-    if n_episodes < 1:
-        raise ValueError(f"n_episodes must be at least 1, got {n_episodes}.")
+    n_episodes = positive_int("n_episodes", n_episodes)
     returns, lengths, successes = [], [], []
     for episode in range(n_episodes):
         obs, _ = env.reset(seed=seed if episode == 0 else None)
@@ -177,13 +154,13 @@ class PeriodicEvaluation:
     :param eval_freq: PAMDP steps between evaluations.
     :param n_episodes: episodes per evaluation.
     :param log_path: directory for ``eval.csv`` and ``best_model.zip``, or ``None``.
-    :param callback: see :class:`pamdp.base.EvaluationCallback`.
+    :param callback: see :class:`pamdp.evaluation_types.EvaluationCallback`.
     :param record: also called with ``(timesteps, evaluation)``, e.g. to log to TensorBoard.
     """
 
     def __init__(
         self,
-        agent: PamdpAgent,
+        agent: EvaluatedAgent,
         env: gym.Env,
         eval_freq: int,
         n_episodes: int,
@@ -191,8 +168,7 @@ class PeriodicEvaluation:
         callback: EvaluationCallback | None = None,
         record: Callable[[int, Evaluation], None] | None = None,
     ) -> None:
-        if eval_freq < 1:
-            raise ValueError(f"eval_freq must be positive, got {eval_freq}.")
+        eval_freq = positive_int("eval_freq", eval_freq)
         self.agent, self.env, self.freq, self.n_episodes = agent, env, eval_freq, n_episodes
         self.callback, self.record = callback, record
         self.log_path = Path(log_path) if log_path is not None else None

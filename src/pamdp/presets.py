@@ -35,6 +35,7 @@ from typing import Any
 
 import gymnasium as gym
 
+from pamdp.checks import positive_int
 from pamdp.save_util import import_object
 
 #: The names :func:`load_preset` accepts.
@@ -201,9 +202,11 @@ def _check_block(path: Path, pair: str, block: Any) -> None:
     for key in ("hybrid", "discrete", "continuous"):
         if not isinstance(block.get(key, {}), dict):
             raise ValueError(f"{where}: {key} must be a mapping of keyword arguments.")
-    steps = block.get("n_timesteps")
-    if steps is not None and (not isinstance(steps, int) or isinstance(steps, bool) or steps < 1):
-        raise ValueError(f"{where}: n_timesteps must be a positive integer, got {steps!r}.")
+    if block.get("n_timesteps") is not None:
+        try:  # 1e5 in a file is a float; the budget goes on as an int
+            block["n_timesteps"] = positive_int("n_timesteps", block["n_timesteps"])
+        except ValueError as e:
+            raise ValueError(f"{where}: {e}") from None
     wrapper = block.get("env_wrapper")
     if wrapper is not None and (not isinstance(wrapper, str) or ":" not in wrapper):
         raise ValueError(f"{where}: env_wrapper must be 'module:Class', got {wrapper!r}.")

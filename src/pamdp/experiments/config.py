@@ -13,6 +13,7 @@ from typing import Any
 import gymnasium as gym
 from omegaconf import MISSING, DictConfig, OmegaConf
 
+from pamdp.checks import positive_int
 from pamdp.envs import find_spec
 from pamdp.experiments.methods import METHODS, Method, pair_name, uses_pair
 from pamdp.presets import PRESETS, env_factory, load_preset, sb3_arguments
@@ -158,8 +159,10 @@ def check_config(cfg: DictConfig) -> None:
     for key in positive:
         if cfg[key] is None:
             raise ConfigError(f"{key} is not set (apply_preset fills it in from the preset).")
-        if cfg[key] < 1:
-            raise ConfigError(f"{key} must be a positive integer, got {cfg[key]}.")
+        try:
+            positive_int(key, cfg[key])
+        except ValueError as e:
+            raise ConfigError(str(e)) from None
     if cfg.seed < 0:
         raise ConfigError(f"seed must be a non-negative integer, got {cfg.seed}.")
     steps = cfg.cycle_steps

@@ -14,6 +14,7 @@ import gymnasium as gym
 import numpy as np
 from omegaconf import DictConfig, OmegaConf
 
+from pamdp.checks import one_line
 from pamdp.experiments.agents import BUILDERS, AgentContext
 from pamdp.experiments.config import ConfigError, get_method
 from pamdp.experiments.rundir import read_json
@@ -182,7 +183,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             fps = args.fps or env.metadata.get("render_fps") or 30
             write_video(args.record, frames, float(fps))
     except (EnjoyError, ConfigError, ValueError, gym.error.Error) as e:
-        print(f"pamdp enjoy: error: {' '.join(str(e).split())}", file=sys.stderr)
+        print(f"pamdp enjoy: error: {one_line(e, with_type=False)}", file=sys.stderr)
         return 1
     print(f"{cfg.env.id}, {path.name}, {len(returns)} episodes:")
     for i, (ret, success) in enumerate(zip(returns, successes)):

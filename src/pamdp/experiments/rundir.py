@@ -46,6 +46,7 @@ from typing import Any
 
 from omegaconf import DictConfig
 
+from pamdp.checks import one_line
 from pamdp.evaluation import EVAL_COLUMNS, EvalLog
 from pamdp.experiments.methods import method_id
 from pamdp.save_util import atomic_write_text, pamdp_version
@@ -182,7 +183,7 @@ def read_checkpoint_meta(files: RunFiles) -> dict[str, Any] | None:
     try:
         meta = json.loads(path.read_text(encoding="utf-8"))
     except (OSError, ValueError) as e:
-        problem = f"is unreadable ({' '.join(str(e).split())})"
+        problem = f"is unreadable ({one_line(e, with_type=False)})"
     else:
         problem = _checkpoint_meta_problem(meta)
     if problem is None and not files.checkpoint.exists():

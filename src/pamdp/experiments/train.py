@@ -43,6 +43,7 @@ from hydra.core.hydra_config import HydraConfig
 from hydra.types import RunMode
 from omegaconf import DictConfig, OmegaConf
 
+from pamdp.checks import one_line
 from pamdp.experiments.agents import Agent, AgentContext, build_agent
 from pamdp.experiments.callbacks import FAILED_RUNS
 from pamdp.experiments.config import (
@@ -331,15 +332,6 @@ def _train_run(
 # --- the Hydra task -------------------------------------------------------------------------
 
 
-def one_line(error: BaseException) -> str:
-    """``error`` as one line: its message with whitespace collapsed, after its type unless it
-    is one of ours."""
-    message = " ".join(str(error).split())
-    if isinstance(error, ConfigError | RunDirConflict):
-        return message
-    return f"{type(error).__name__}: {message}" if message else type(error).__name__
-
-
 def _stopped_summary(
     cfg: DictConfig, files: RunFiles, status: str, error: str | None = None
 ) -> dict[str, Any]:
@@ -407,7 +399,7 @@ def run_task(cfg: DictConfig) -> dict[str, Any] | None:
             raise  # the launcher stops the sweep
         raise SystemExit(130) from None
     except Exception as e:
-        message = one_line(e)
+        message = one_line(e, with_type=not isinstance(e, ConfigError | RunDirConflict))
         if accepted or not (isinstance(e, RunDirConflict) or files.holds_run()):
             summary = _stopped_summary(cfg, files, "failed", message)
             if not accepted:

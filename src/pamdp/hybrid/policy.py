@@ -29,8 +29,8 @@ from pamdp.base import (
     PamdpAgent,
     make_env,
     make_progress_bar,
-    positive_int,
 )
+from pamdp.checks import positive_int
 from pamdp.evaluation import Evaluation, PeriodicEvaluation
 from pamdp.hybrid.algorithms import (
     AlgorithmSpec,

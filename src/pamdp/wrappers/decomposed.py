@@ -14,11 +14,6 @@ from pamdp.wrappers.adapters import as_pamdp_env
 DISCRETE_PHASE = -1
 
 
-def one_line(value: Any) -> str:
-    """``repr(value)`` on one line (NumPy splits long arrays over several)."""
-    return " ".join(repr(value).split())
-
-
 def check_box_observation_space(space: spaces.Space, what: str) -> spaces.Box:
     """Return ``space`` if it is a flat ``Box``, else raise a ``TypeError`` naming ``what``."""
     if not (isinstance(space, spaces.Box) and len(space.shape) == 1):
@@ -151,9 +146,8 @@ class PamdpToMdp(gym.Wrapper, gym.utils.RecordConstructorArgs):
         except ValueError:  # a ragged sequence
             k = np.asarray(None)
         if k.size != 1 or not np.issubdtype(k.dtype, np.integer):
-            raise ValueError(
-                f"In the discrete phase the action must be {expected}, got {one_line(action)}."
-            )
+            got = " ".join(repr(action).split())  # NumPy prints long arrays on several lines
+            raise ValueError(f"In the discrete phase the action must be {expected}, got {got}.")
         k = int(k.reshape(()))
         if not 0 <= k < self.layout.n_actions:
             raise ValueError(

@@ -23,7 +23,6 @@ from pamdp.base import (
     PamdpAgent,
     make_env,
     make_progress_bar,
-    positive_int,
 )
 from pamdp.baselines.common.layers import resolve_device
 from pamdp.baselines.common.preprocessing import (
@@ -31,6 +30,7 @@ from pamdp.baselines.common.preprocessing import (
     SpacesOnlyEnv,
     goal_features,
 )
+from pamdp.checks import positive_int
 from pamdp.evaluation import Evaluation, PeriodicEvaluation
 from pamdp.save_util import (
     LAYOUT_SCHEMA,
