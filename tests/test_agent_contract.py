@@ -17,7 +17,7 @@ import pytest
 import torch
 
 import pamdp
-from conftest import BANDIT, FAST, small_baseline
+from helpers import BANDIT, FAST, small_baseline
 from pamdp.base import PamdpAgent
 from pamdp.baselines import QPAMDP, load_baseline
 from pamdp.evaluation import EVAL_COLUMNS

@@ -17,7 +17,7 @@ import torch
 from torch import nn
 
 import pamdp  # noqa: F401  (registers the environments)
-from conftest import BANDIT, small_baseline
+from helpers import BANDIT, small_baseline
 from pamdp.baselines import (
     BASELINES,
     GOAL_PARAMETER_BIAS,

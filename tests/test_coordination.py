@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 import pamdp
-from conftest import BANDIT
+from helpers import BANDIT
 from pamdp.envs.bandit import ContextualBanditEnv
 
 

@@ -8,7 +8,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from conftest import pamdp_cli
+from helpers import pamdp_cli
 from pamdp.experiments import enjoy
 
 

@@ -13,7 +13,7 @@ import pytest
 from stable_baselines3 import DQN, SAC
 
 import pamdp
-from conftest import BANDIT, FAST
+from helpers import BANDIT, FAST
 from pamdp.envs.bandit import ContextualBanditEnv
 
 OPTIMUM = ContextualBanditEnv.optimal_return

@@ -258,19 +258,6 @@ def test_the_201st_step_times_out_with_minus_one(env_id: str) -> None:
 
 
 @pytest.mark.parametrize("env_id", ENV_IDS)
-def test_parameters_are_clipped_to_their_bounds(env_id: str) -> None:
-    def first_steps(*actions: tuple) -> list[bytes]:
-        env = CLASSES[env_id]()
-        env.reset(seed=5)
-        return [env.step(action)[0].tobytes() for action in actions]
-
-    assert first_steps(make_action(0, accelerate=3.0), make_action(1, turn=-7.0)) == first_steps(
-        make_action(0, accelerate=1.0), make_action(1, turn=-1.0)
-    )
-    assert first_steps(make_action(0, accelerate=-2.0)) == first_steps(make_action(0))
-
-
-@pytest.mark.parametrize("env_id", ENV_IDS)
 def test_accepted_action_forms_agree(env_id: str) -> None:
     """Nested float32 arrays, lists, scalars, NumPy ints and the original's two layouts."""
     forms = [
@@ -338,7 +325,12 @@ def test_non_finite_chosen_parameter_raises_and_unused_is_ignored(k: int, bad_va
     parameters[k][0] = bad_value
     with pytest.raises(ValueError, match=rf"action {k} \(\w+\) must be finite"):
         env.step((k, parameters))
-    env.step((1 - k, parameters))
+    # An unused non-finite parameter: the same transition as with a finite one.
+    finite = SlidingEnv()
+    finite.reset(seed=0)
+    expected = finite.step((1 - k, [np.zeros(1, np.float32), np.zeros(1, np.float32), EMPTY]))
+    got = env.step((1 - k, parameters))
+    assert (got[0].tobytes(), *got[1:4]) == (expected[0].tobytes(), *expected[1:4])
 
 
 @pytest.mark.parametrize("env_id", ENV_IDS)
@@ -379,30 +371,17 @@ def test_registration_has_no_time_limit(env_id: str) -> None:
     assert isinstance(env.unwrapped, CLASSES[env_id])
 
 
-@pytest.mark.parametrize("env_id", ENV_IDS)
-def test_same_seed_same_trajectory(env_id: str) -> None:
-    def run(seed: int) -> list[bytes]:
-        env = gym.make(env_id)
-        obs, _ = env.reset(seed=seed)
-        frames = [obs.tobytes()]
-        for k in (0, 1, 0, 2, 1):
-            frames.append(env.step(make_action(k, 0.8, 0.4))[0].tobytes())
-        return frames
-
-    assert run(7) == run(7) != run(8)
-
-
 @IGNORE_BOX_WARNING
+@pytest.mark.usefixtures("headless_sdl")
 @pytest.mark.parametrize("env_id", ENV_IDS)
-@pytest.mark.parametrize("layout", ["pamdp", "shared"])
-def test_check_env_passes(env_id: str, layout: str) -> None:
-    check_env(gym.make(env_id, action_layout=layout).unwrapped)
-    check_env(gym.make(env_id, action_layout=layout, render_mode="rgb_array").unwrapped)
+def test_check_env_passes_in_the_shared_layout(env_id: str) -> None:
+    check_env(gym.make(env_id, action_layout="shared").unwrapped)
+    check_env(gym.make(env_id, action_layout="shared", render_mode="rgb_array").unwrapped)
 
 
+@pytest.mark.usefixtures("headless_sdl")
 @pytest.mark.parametrize("env_id", ENV_IDS)
 def test_rgb_array_frame(env_id: str) -> None:
-    pytest.importorskip("pygame")
     env = gym.make(env_id, render_mode="rgb_array")
     env.unwrapped.np_random = reference.StubGenerator(0.0, 0.5, 0.0)
     env.reset()
@@ -424,15 +403,6 @@ def test_rgb_array_frame(env_id: str) -> None:
     env.close()
 
 
-@pytest.mark.parametrize("env_id", ENV_IDS)
-def test_human_render_runs_headless(env_id: str) -> None:
-    pytest.importorskip("pygame")
-    env = gym.make(env_id, render_mode="human")
-    env.reset(seed=0)
-    env.step(make_action(0, accelerate=1.0))
-    env.close()
-
-
 def test_constructor_arguments() -> None:
     env = gym.make("Moving-v0", max_step=10, max_acceleration=1.0)
     assert env.observation_space.high[2] == 11.0
@@ -443,7 +413,6 @@ def test_constructor_arguments() -> None:
         MovingEnv(penalty=math.nan)
     with pytest.raises(ValueError, match="action_layout must be one of"):
         MovingEnv(action_layout="flat")
-
 
 
 @pytest.mark.parametrize(("group", "env_id"), [("moving", "Moving-v0"), ("sliding", "Sliding-v0")])

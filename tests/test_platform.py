@@ -3,16 +3,11 @@
 from __future__ import annotations
 
 import math
-import os
-import subprocess
-import sys
-import textwrap
 from typing import Any
 
 import gymnasium as gym
 import numpy as np
 import pytest
-from gymnasium.utils.env_checker import check_env
 
 import pamdp  # noqa: F401  (registers the environments)
 import reference
@@ -213,16 +208,6 @@ def test_uniform_random_policy_matches_reference_statistics() -> None:
         )
 
 
-def test_same_seed_same_trajectory_and_different_seeds_differ() -> None:
-    env = gym.make("Platform-v0")
-    actions = [make_action(0, p_run=15.0), make_action(1, p_hop=300.0)] + [
-        make_action(0, p_run=5.0)
-    ] * 5
-    first = run_episode(env, actions, seed=7)
-    assert run_episode(env, actions, seed=7) == first
-    assert run_episode(env, actions, seed=8) != first
-
-
 def test_reset_without_seed_keeps_the_generator() -> None:
     env = PlatformEnv()
     env.reset(seed=3)
@@ -292,18 +277,11 @@ def test_non_finite_chosen_parameter_raises(k: int, bad_value: float) -> None:
         env.step((k, parameters))
 
 
-def test_non_finite_unused_parameter_is_ignored() -> None:
-    env = PlatformEnv()
-    env.reset(seed=0)
-    env.step((0, (np.array([10.0]), np.array([math.nan]), np.array([math.inf]))))
-
-
-def test_accepted_action_forms_agree() -> None:
-    """Nested float32 arrays, lists, scalars, numpy ints and the flat 4-tuple act the same."""
+def test_the_flat_layouts_act_like_the_nested_one() -> None:
+    """The flat 4-tuple ``(k, p_run, p_hop, p_leap)`` and a ``(3, 1)`` parameter array act like
+    the nested action (the nested forms every port accepts: test_env_contract.py)."""
     forms = [
         make_action(1, p_hop=250.0),
-        (np.int64(1), [[0.0], [250.0], [0.0]]),
-        (1, (0.0, 250.0, 0.0)),
         (np.int32(1), np.array([[0.0], [250.0], [0.0]])),
         (1, np.array([0.0]), np.array([250.0]), np.array([0.0])),
         [1, 0.0, 250.0, 0.0],
@@ -315,15 +293,6 @@ def test_accepted_action_forms_agree() -> None:
         obs, reward, terminated, _, info = env.step(action)
         results.append((obs.tobytes(), reward, terminated, info["frames"]))
     assert all(result == results[0] for result in results)
-
-
-def test_parameters_are_clipped_to_their_bounds() -> None:
-    results = []
-    for p_run in (30.0, 45.0):
-        env = PlatformEnv()
-        env.reset(seed=5)
-        results.append(env.step(make_action(0, p_run=p_run))[0].tobytes())
-    assert results[0] == results[1]
 
 
 def test_step_outputs_and_spaces() -> None:
@@ -347,66 +316,3 @@ def test_registration_applies_the_200_step_time_limit() -> None:
     assert env.spec.max_episode_steps == TIME_LIMIT
 
 
-# The parameter Boxes are not [-1, 1] (they are the original's bounds); check_env says so.
-IGNORE_BOX_WARNING = pytest.mark.filterwarnings("ignore:.*symmetric and normalized space")
-
-
-@IGNORE_BOX_WARNING
-@pytest.mark.filterwarnings("ignore:.*different from the unwrapped version")
-def test_check_env_passes() -> None:
-    check_env(gym.make("Platform-v0").unwrapped, skip_render_check=True)
-    check_env(gym.make("Platform-v0"), skip_render_check=True)
-
-
-@pytest.fixture
-def headless_sdl(monkeypatch: pytest.MonkeyPatch) -> None:
-    monkeypatch.setenv("SDL_VIDEODRIVER", "dummy")
-    monkeypatch.setenv("SDL_AUDIODRIVER", "dummy")
-    pytest.importorskip("pygame")
-
-
-@pytest.mark.usefixtures("headless_sdl")
-def test_rgb_array_render_changes_when_the_player_moves() -> None:
-    env = gym.make("Platform-v0", render_mode="rgb_array")
-    env.reset(seed=0)
-    before = env.render()
-    assert isinstance(before, np.ndarray)
-    assert before.shape == (300, 1035, 3) and before.dtype == np.uint8
-    env.step(make_action(0, p_run=20.0))
-    after = env.render()
-    assert after.shape == before.shape and after.dtype == np.uint8
-    assert not np.array_equal(before, after)
-    env.close()
-
-
-@IGNORE_BOX_WARNING
-@pytest.mark.usefixtures("headless_sdl")
-def test_check_env_with_rgb_array_rendering() -> None:
-    check_env(gym.make("Platform-v0", render_mode="rgb_array").unwrapped)
-
-
-@pytest.mark.usefixtures("headless_sdl")
-def test_human_render_runs_headless() -> None:
-    env = PlatformEnv(render_mode="human")
-    env.reset(seed=0)
-    env.step(make_action(0, p_run=20.0))
-    env.close()
-
-
-def test_docstring_example_runs() -> None:
-    doc = PlatformEnv.__doc__
-    assert doc is not None and ".. code-block:: python" in doc
-    example = doc.split(".. code-block:: python", 1)[1].split("References:", 1)[0]
-    exec(textwrap.dedent(example), {})
-
-
-def test_pygame_not_imported_without_render_mode() -> None:
-    code = (
-        "import pamdp, gymnasium as gym; e = gym.make('Platform-v0'); e.reset(seed=0); "
-        "e.step(e.action_space.sample()); import sys; assert 'pygame' not in sys.modules"
-    )
-    env = {**os.environ, "PYTHONPATH": os.pathsep.join(sys.path)}
-    result = subprocess.run(
-        [sys.executable, "-c", code], capture_output=True, text=True, env=env, timeout=120
-    )
-    assert result.returncode == 0, result.stderr

@@ -9,7 +9,7 @@ from pathlib import Path
 
 import pytest
 
-from conftest import pamdp_cli
+from helpers import pamdp_cli
 
 #: Tiny bandit runs of DQN and (unless a test sweeps it) SAC: a couple of seconds each.
 TINY = [

@@ -18,7 +18,7 @@ from typing import Any
 import pytest
 from omegaconf import OmegaConf
 
-from conftest import pamdp_cli
+from helpers import pamdp_cli
 from pamdp import HybridPolicy, cli
 from pamdp.evaluation import EVAL_COLUMNS
 from pamdp.experiments import config, methods, rundir, train

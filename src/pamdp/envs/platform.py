@@ -186,18 +186,16 @@ class PlatformEnv(gym.Env):
 
     Example:
 
-    .. code-block:: python
+    Example::
 
-        import gymnasium as gym
-        import numpy as np
-        import pamdp  # noqa: F401  (registers Platform-v0)
-
-        env = gym.make("Platform-v0")
-        obs, info = env.reset(seed=0)
-        action = (0, (np.array([20.0], np.float32), np.zeros(1, np.float32),
-                      np.zeros(1, np.float32)))  # run with parameter 20
-        obs, reward, terminated, truncated, info = env.step(action)
-        assert info["frames"] == 20
+        >>> import gymnasium as gym, numpy as np, pamdp
+        >>> env = gym.make("Platform-v0")
+        >>> obs, info = env.reset(seed=0)
+        >>> action = (0, (np.array([20.0], np.float32), np.zeros(1, np.float32),
+        ...               np.zeros(1, np.float32)))  # run with parameter 20
+        >>> obs, reward, terminated, truncated, info = env.step(action)
+        >>> info["frames"]
+        20
 
     References: W. Masson, P. Ranchod and G. Konidaris (2016), "Reinforcement Learning with
     Parameterized Actions", AAAI; C. Bester's gym-platform port
