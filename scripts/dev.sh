@@ -2,6 +2,8 @@
 # One entry point for the README's two commands.
 #   bash scripts/dev.sh main [hydra overrides...]   set up, then train a hybrid pair on Platform
 #   bash scripts/dev.sh test [pytest args...]       set up, then lint and run the test suite
+#   bash scripts/dev.sh test --fast [pytest args...] the same without the tests marked slow
+#                                                    (training, services, subprocesses)
 # Set-up is idempotent: the virtual environment in .venv is reused, and pip runs again only
 # when pyproject.toml changed since the last successful install.
 set -euo pipefail
@@ -36,6 +38,10 @@ case "$cmd" in
         ;;
     test)
         "$VENV/bin/ruff" check src tests benchmarks
+        if [ "${1:-}" = "--fast" ]; then
+            shift
+            exec "$VENV/bin/python" -m pytest -m "not slow" "$@"
+        fi
         exec "$VENV/bin/python" -m pytest "$@"
         ;;
     setup)

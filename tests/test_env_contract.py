@@ -249,7 +249,9 @@ def test_rgb_array_frames_show_the_state(env_id: str) -> None:
 @pytest.mark.usefixtures("headless_sdl")
 @pytest.mark.parametrize("env_id", FRAME_SHAPES)
 def test_human_rendering_shows_without_changing_the_transitions(env_id: str) -> None:
-    actions = sampled_actions(env_id, 1)  # a window shows every frame in real time
+    # One short step (action 0, parameters at their lower bounds): the window shows every
+    # simulated frame in real time.
+    actions = [(0, tuple(box.low for box in gym.make(env_id).action_space[1]))]
     human = gym.make(env_id, render_mode="human")
     shown = transitions(human, actions, seed=0)
     assert human.render() is None  # the window is drawn in step and reset

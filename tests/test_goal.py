@@ -127,8 +127,8 @@ def test_replays_reference_trace(trace: dict[str, Any] | None) -> None:
 class CountingGenerator(np.random.Generator):
     """A Generator subclass: the port makes the literal ``uniform``/``random`` calls on it."""
 
-    def __init__(self, seed: int) -> None:
-        super().__init__(np.random.PCG64(seed))
+    def __init__(self, seed: int, bits: type = np.random.PCG64) -> None:
+        super().__init__(bits(seed))
         self.calls = 0
 
     def uniform(self, *args: Any, **kwargs: Any) -> Any:
@@ -169,6 +169,27 @@ def test_generator_shortcut_equals_literal_calls() -> None:
         n_frames += sum(frames for *_, frames in transitions)
     assert literal_rng.calls > 3 * n_frames, "the subclass must get the literal calls"
     assert fast.np_random.bit_generator.state == literal_rng.bit_generator.state
+
+
+@pytest.mark.parametrize("kind", ["mt19937", "pcg64-holding-half-a-draw"])
+def test_other_generators_get_the_same_transitions_as_literal_calls(kind: str) -> None:
+    """The block draws need a PCG64 with no 32-bit half kept back; any other generator gets the
+    literal calls, with the same transitions and final state as a subclass would."""
+    bits = np.random.MT19937 if kind == "mt19937" else np.random.PCG64
+    fast, literal = GoalEnv(), GoalEnv()
+    fast.np_random = np.random.Generator(bits(7))
+    literal.np_random = literal_rng = CountingGenerator(7, bits)
+    actions = random_actions(60, seed=4)
+    halves = set()
+    for start in range(0, len(actions), 5):
+        if kind != "mt19937":  # a 32-bit draw keeps the other half of a 64-bit output, or uses it
+            assert fast.np_random.integers(10) == literal_rng.integers(10)
+            halves.add(fast.np_random.bit_generator.state["has_uint32"])
+        transitions = run_episode(fast, actions[start : start + 5], seed=None)
+        assert run_episode(literal, actions[start : start + 5], seed=None) == transitions
+    assert literal_rng.calls > 60
+    assert halves == ({0, 1} if kind != "mt19937" else set())
+    np.testing.assert_equal(fast.np_random.bit_generator.state, literal_rng.bit_generator.state)
 
 
 def test_uniform_random_policy_matches_reference_statistics() -> None:

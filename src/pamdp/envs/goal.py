@@ -144,6 +144,19 @@ def _uniform_is_affine() -> bool:
     return True
 
 
+#: ``random()`` values drawn at a time, and the most one frame uses (kick or dash: 3, goalie: 3,
+#: catch: 1).
+_DRAW_BLOCK = 128
+_DRAWS_PER_FRAME = 7
+
+
+def _has_no_buffered_half(bit_generator: np.random.PCG64) -> bool:
+    """Whether ``bit_generator`` holds no half of a 64-bit output kept for a later 32-bit draw
+    (``PCG64.advance`` would drop it), so that rewinding it gives exactly its earlier state."""
+    state = bit_generator.state
+    return not state["has_uint32"] and not state["uinteger"]
+
+
 def goal_distance(x: float, y: float) -> float:
     """The distance penalty of a terminal ball position (x, y), with the original's asymmetry.
 
@@ -455,17 +468,30 @@ class GoalEnv(gym.Env):
         The entity logic of the original is inlined here on local floats, in its order of
         operations and of random draws; constants are bound to locals for speed.
 
-        For a plain :class:`numpy.random.Generator` (checked by exact type) the uniform draws are
-        computed from ``random()`` as NumPy computes them, ``low + (high - low) * random()`` per
-        value: the same values, and the generator ends in the same state, at less than half the
-        cost of a ``uniform`` call. Any other object assigned to ``np_random`` (a subclass, a test
-        stub) gets the literal ``uniform(low, high)``, ``uniform(-rho, rho, size=2)`` and
-        ``random()`` calls, looked up on ``self.np_random`` at each draw.
+        For a plain :class:`numpy.random.Generator` over ``PCG64`` (Gymnasium's; checked by
+        exact types) the uniform draws are computed from ``random()`` values as NumPy computes
+        them, ``low + (high - low) * random()`` per value, and the ``random()`` values are drawn
+        in blocks (``random(size=n)`` gives the same values as ``n`` calls, at a fraction of the
+        cost). The draws the step did not use are then given back by rewinding the generator
+        (``PCG64.advance(-unused)``): the same values, and the generator ends in the same state,
+        as with the literal calls. Any other object assigned to ``np_random`` (a subclass, a test
+        stub, another bit generator, or one holding half of a 64-bit draw from a 32-bit one)
+        gets the literal ``uniform(low, high)``, ``uniform(-rho, rho, size=2)`` and ``random()``
+        calls, looked up on ``self.np_random`` at each draw.
         """
         px, py, pvx, pvy, po, gx, gy, gvx, gvy, go, bx, by, bvx, bvy = self._state
         rng = self.np_random
-        exact = type(rng) is np.random.Generator and _uniform_is_affine()
-        random = rng.random if exact else None
+        bit_generator = getattr(rng, "bit_generator", None)
+        exact = (
+            type(rng) is np.random.Generator
+            and type(bit_generator) is np.random.PCG64
+            and _uniform_is_affine()
+            and _has_no_buffered_half(bit_generator)
+        )
+        # The block of random() values of this step, and the next one to use: each frame makes
+        # at most _DRAWS_PER_FRAME draws, so the block is topped up at the start of a frame.
+        draws: list[float] = rng.random(_DRAW_BLOCK).tolist() if exact else []
+        i = 0
         snapshots = self._snapshots
         sqrt, atan2, cos, sin = _sqrt, _atan2, _cos, _sin
         pi, two_pi = _PI, _TWO_PI
@@ -486,6 +512,9 @@ class GoalEnv(gym.Env):
         frames = 0
         while True:
             frames += 1
+            if exact and len(draws) - i < _DRAWS_PER_FRAME:
+                draws = draws[i:] + rng.random(_DRAW_BLOCK).tolist()
+                i = 0
 
             # --- Player: kick towards the target if the ball is kickable, else go to the ball.
             dx, dy = px - bx, py - by
@@ -507,15 +536,17 @@ class GoalEnv(gym.Env):
                 power *= kick_power
                 direction = po + (theta - po)
                 if exact:
-                    angle = (1.0 + (-ball_rand + ball_rand_spread * random())) * direction
+                    angle = (1.0 + (-ball_rand + ball_rand_spread * draws[i])) * direction
+                    i += 1
                 else:
                     angle = (1.0 + self.np_random.uniform(-ball_rand, ball_rand)) * direction
                 rho = ball_rand * sqrt(bvx * bvx + bvy * bvy)
                 if exact:
                     low = -rho
                     spread = rho - low
-                    nx = low + spread * random()
-                    ny = low + spread * random()
+                    nx = low + spread * draws[i]
+                    ny = low + spread * draws[i + 1]
+                    i += 2
                 else:
                     nx, ny = self.np_random.uniform(-rho, rho, size=2).tolist()
                 magnitude = power * ball_power_rate
@@ -549,15 +580,17 @@ class GoalEnv(gym.Env):
                 if abs(offset) < FACING_TOLERANCE:
                     # Dash along the raw, unwrapped orientation.
                     if exact:
-                        angle = (1.0 + (-player_rand + player_rand_spread * random())) * po
+                        angle = (1.0 + (-player_rand + player_rand_spread * draws[i])) * po
+                        i += 1
                     else:
                         angle = (1.0 + self.np_random.uniform(-player_rand, player_rand)) * po
                     rho = player_rand * player_speed
                     if exact:
                         low = -rho
                         spread = rho - low
-                        nx = low + spread * random()
-                        ny = low + spread * random()
+                        nx = low + spread * draws[i]
+                        ny = low + spread * draws[i + 1]
+                        i += 2
                     else:
                         nx, ny = self.np_random.uniform(-rho, rho, size=2).tolist()
                     magnitude = DASH_POWER * player_power_rate
@@ -608,15 +641,17 @@ class GoalEnv(gym.Env):
                 go = atan2(ey - gy, ex - gx)
                 magnitude = GOALIE_CHASE_POWER * player_power_rate
             if exact:
-                angle = (1.0 + (-player_rand + player_rand_spread * random())) * go
+                angle = (1.0 + (-player_rand + player_rand_spread * draws[i])) * go
+                i += 1
             else:
                 angle = (1.0 + self.np_random.uniform(-player_rand, player_rand)) * go
             rho = player_rand * sqrt(gvx * gvx + gvy * gvy)
             if exact:
                 low = -rho
                 spread = rho - low
-                nx = low + spread * random()
-                ny = low + spread * random()
+                nx = low + spread * draws[i]
+                ny = low + spread * draws[i + 1]
+                i += 2
             else:
                 nx, ny = self.np_random.uniform(-rho, rho, size=2).tolist()
             ax = magnitude * cos(angle) + nx
@@ -699,7 +734,11 @@ class GoalEnv(gym.Env):
             if goal_x <= bx <= net_x and -half_goal <= by <= half_goal:
                 reward, done = 50.0, True
                 break
-            catch_draw = random() if exact else self.np_random.random()
+            if exact:
+                catch_draw = draws[i]
+                i += 1
+            else:
+                catch_draw = self.np_random.random()
             if (catch_draw <= CATCH_PROBABILITY and d_goalie_ball < catchable) or not (
                 0.0 <= bx <= goal_x and -half_pitch <= by <= half_pitch
             ):
@@ -715,6 +754,8 @@ class GoalEnv(gym.Env):
                     reward, done = 0.0, False
                     break
 
+        if exact and len(draws) > i:
+            bit_generator.advance(i - len(draws))  # give back the draws this step did not use
         self._state = [px, py, pvx, pvy, po, gx, gy, gvx, gvy, go, bx, by, bvx, bvy]
         return frames, reward, done
 
