@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import itertools
 from pathlib import Path
 
 import gymnasium as gym
@@ -338,8 +339,8 @@ def test_a_schedule_written_lin_decays_over_the_whole_learn_call():
 
     agent.learn(256, eval_env="PamdpBandit-v0", eval_freq=64, n_eval_episodes=1, callback=record)
     ppo_rates, sac_rates = zip(*rates[1:])  # after the first updates
-    assert all(a > b for a, b in zip(ppo_rates, ppo_rates[1:])) and ppo_rates[0] < 1e-3
-    assert all(a > b for a, b in zip(sac_rates, sac_rates[1:])) and sac_rates[0] < 2e-3
+    assert all(a > b for a, b in itertools.pairwise(ppo_rates)) and ppo_rates[0] < 1e-3
+    assert all(a > b for a, b in itertools.pairwise(sac_rates)) and sac_rates[0] < 2e-3
     assert ppo_rates[-1] == pytest.approx(0, abs=1e-4)  # its last update at the end of its share
     with pytest.raises(ValueError, match=r"clip_range='lin_-1'.*'lin_<start>'"):
         sb3_arguments({"clip_range": "lin_-1"})
