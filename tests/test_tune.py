@@ -1,5 +1,6 @@
-"""``pamdp tune``: search spaces, studies in a journal file, resuming, dead workers, pruning
-and input errors, on the three-step bandit with budgets of a few hundred steps."""
+"""``pamdp tune``: search spaces, studies in a journal file, resuming, dead workers, pruning,
+several seeds and their aggregate, the preset block as trial 0, the report, and input errors,
+on the three-step bandit with budgets of a few hundred steps."""
 
 from __future__ import annotations
 
@@ -21,12 +22,17 @@ from optuna.trial import TrialState
 
 from pamdp.evaluation import Evaluation
 from pamdp.experiments import tune as T
+from pamdp.experiments.tune import cli, objective, preset, workers
+from pamdp.experiments.tune.preset import PRESET_ATTR
+from pamdp.experiments.tune.settings import make_settings
+from pamdp.experiments.tune.storage import HEARTBEAT_ATTR, WORKER_ATTR, worker_identity
 from pamdp.hybrid import HybridPolicy
 from pamdp.hybrid.algorithms import algorithm_names
+from pamdp.presets import preset_file
 
 ENV = "PamdpBandit-v0"
 # Tiny but real: 3-step episodes, a few hundred PAMDP steps per trial.
-FAST = {"budget": 300, "eval_freq": 150, "n_eval_episodes": 3, "device": "cpu"}
+FAST = {"budget": 300, "eval_freq": 150, "n_eval_episodes": 3, "device": "cpu", "n_seeds": 1}
 HEADER = re.compile(
     r"^# Tuned by `pamdp tune` \((?P<study>\S+), trial (?P<trial>\d+), "
     r"objective=(?P<value>\S+), budget (?P<budget>\d+), seeds (?P<seeds>\d+)\)$"
@@ -36,6 +42,28 @@ HEADER = re.compile(
 @pytest.fixture(autouse=True)
 def _quiet_optuna() -> None:
     optuna.logging.set_verbosity(optuna.logging.WARNING)
+
+
+#: The bandit's preset blocks for the studies here (the packaged file leaves PPO at 2048 steps
+#: a rollout, seconds per trial); the ppo-ppo discrete ent_coef 0 is outside the search space.
+FAST_PRESET = """\
+default:
+  hybrid: {partner_exploration: discrete}
+ppo-ppo:
+  hybrid: {cycle_steps: [512, 1024], partner_epsilon: 0.1}
+  discrete: {n_steps: 64, batch_size: 32, ent_coef: 0.0}
+  continuous: {n_steps: 64, batch_size: 32}
+"""
+
+
+@pytest.fixture(autouse=True)
+def fast_preset(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> Path:
+    """Trial 0 of every in-process study is a fast preset block (see :data:`FAST_PRESET`)."""
+    path = tmp_path / "preset" / f"{ENV}.yaml"
+    path.parent.mkdir()
+    path.write_text(FAST_PRESET)
+    monkeypatch.setattr(preset, "preset_file", lambda env_id: path)
+    return path
 
 
 def _journal(path: Path, name: str) -> optuna.Study:
@@ -127,15 +155,19 @@ def test_study_in_journal_file_resumes_and_writes_a_trainable_preset(tmp_path: P
     assert match["study"] == "s" and int(match["trial"]) == study.best_trial.number
     assert float(match["value"]) == pytest.approx(study.best_value, rel=1e-5)
     assert (match["budget"], match["seeds"]) == ("300", "1")
-    preset = yaml.safe_load(text)
-    assert list(preset) == ["dqn-sac"]
-    entry = preset["dqn-sac"]
+    assert yaml.safe_load(text) == yaml.safe_load(T.preset_yaml(study, study.best_trial))
+    # A sampled trial's block (trial 0 is the preset's): every key of the space, as presets are.
+    sampled = max((t for t in study.trials if t.number > 0), key=lambda t: t.value)
+    text = T.preset_yaml(study, sampled)
+    preset_block = yaml.safe_load(text)
+    assert list(preset_block) == ["dqn-sac"]
+    entry = preset_block["dqn-sac"]
     assert list(entry) == ["n_timesteps", "hybrid", "discrete", "continuous"]
     assert entry["n_timesteps"] == 300
     assert list(entry["hybrid"]) == ["cycle_steps", "partner_exploration", "partner_epsilon"]
     assert re.search(r"^    cycle_steps: \[\d+, \d+\]$", text, re.M)
     assert re.search(r"^      net_arch: \[\d+, \d+\]$", text, re.M)
-    assert entry["discrete"]["learning_rate"] == study.best_params["discrete.learning_rate"]
+    assert entry["discrete"]["learning_rate"] == sampled.params["discrete.learning_rate"]
     # The preset trains as it is.
     policy = HybridPolicy(
         ENV, ("dqn", entry["discrete"]), ("sac", entry["continuous"]), seed=0, **entry["hybrid"]
@@ -145,7 +177,12 @@ def test_study_in_journal_file_resumes_and_writes_a_trainable_preset(tmp_path: P
 
     report = (tmp_path / "out" / "report.md").read_text()
     assert "| COMPLETE | 3 |" in report and "importance.png" in report
-    assert f"--env {ENV} --pair dqn-sac --seeds 5 --first-seed 1" in report  # check on new seeds
+    # The command that checks best.yaml on seeds the study never trained on.
+    assert (
+        f"python benchmarks/learning.py --env {ENV} --pair dqn-sac --preset-file "
+        f"{tmp_path / 'out' / 'best.yaml'} --first-seed 100 --seeds 5"
+    ) in report
+    assert "seeds: 0 (every trial trains on these)" in report
     csv = (tmp_path / "out" / "trials.csv").read_text().splitlines()
     assert len(csv) == 4 and "params_discrete.learning_rate" in csv[0]
 
@@ -163,21 +200,22 @@ def test_a_reward_scale_is_part_of_the_study_and_of_its_preset(tmp_path: Path) -
 def test_the_cli_learns_from_what_the_presets_learn_from(
     tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
-    assert T._preset_defaults("Goal-v0", None, None) == (
+    assert cli._preset_defaults("Goal-v0", None, None) == (
         "pamdp.wrappers.goal_features:scaled_goal_features",
         0.02,
     )
-    assert T._preset_defaults("Moving-v0", None, None) == (None, 1.0)  # no wrapper, no scale
-    assert T._preset_defaults("Unknown-v9", None, None) == (None, 1.0)  # no preset file
+    assert cli._preset_defaults("Moving-v0", None, None) == (None, 1.0)  # no wrapper, no scale
+    assert cli._preset_defaults("Unknown-v9", None, None) == (None, 1.0)  # no preset file
     preset = tmp_path / "preset.yaml"
     preset.write_text(
         "default:\n"
         "  env_wrapper: gymnasium.wrappers:RecordEpisodeStatistics\n"
         "  hybrid: {reward_scale: 0.5}\n"
     )
-    monkeypatch.setattr(T, "preset_file", lambda env_id: preset)
+    monkeypatch.setattr(cli, "preset_file", lambda env_id: preset)
     common = ["--env", ENV, "--pair", "ppo-ppo", "--n-trials", "1", "--budget", "300",
-              "--eval-freq", "150", "--eval-episodes", "3", "--device", "cpu", "--quiet"]
+              "--eval-freq", "150", "--eval-episodes", "3", "--device", "cpu", "--quiet",
+              "--seeds", "1"]
 
     def settings(name: str, *extra: str) -> dict[str, Any]:
         assert T.main([*common, "--output", str(tmp_path / name), *extra]) == 0
@@ -204,8 +242,9 @@ def test_report_of_a_study_without_enough_trials(tmp_path: Path) -> None:
 def test_killed_worker_is_failed_and_retried_when_the_study_resumes(tmp_path: Path) -> None:
     storage, out = tmp_path / "study.log", tmp_path / "out"
     args = [
-        *("--env", ENV, "--pair", "ppo-ppo", "--budget", "600", "--eval-freq", "300"),
+        *("--env", ENV, "--pair", "dqn-sac", "--budget", "600", "--eval-freq", "300"),
         *("--eval-episodes", "3", "--n-trials", "2", "--device", "cpu", "--pruner", "none"),
+        *("--seeds", "1"),
         *("--storage", str(storage), "--study-name", "k", "--output", str(out), "--quiet"),
     ]
     worker = subprocess.Popen(
@@ -230,7 +269,7 @@ def test_killed_worker_is_failed_and_retried_when_the_study_resumes(tmp_path: Pa
         worker.wait()
         worker.stderr.close()
     stale = _journal(storage, "k").trials[running[0].number]
-    assert stale.state == TrialState.RUNNING and T._WORKER_ATTR in stale.system_attrs
+    assert stale.state == TrialState.RUNNING and WORKER_ATTR in stale.system_attrs
 
     assert T.main(args) == 0
     study = _journal(storage, "k")
@@ -239,6 +278,11 @@ def test_killed_worker_is_failed_and_retried_when_the_study_resumes(tmp_path: Pa
     retries = [t for t in trials if t.system_attrs.get("failed_trial") == stale.number]
     assert len(retries) == 1 and retries[0].state == TrialState.COMPLETE
     assert retries[0].params == stale.params
+    # The killed trial was the preset's (trial 0): its retry trains the preset block again.
+    assert stale.number == 0 and PRESET_ATTR in stale.user_attrs
+    assert retries[0].user_attrs[PRESET_ATTR] == stale.user_attrs[PRESET_ATTR]
+    assert retries[0].user_attrs["hyperparams"] == stale.user_attrs[PRESET_ATTR]["hyperparams"]
+    assert "preset block (trial 0): " in (out / "report.md").read_text()
     assert T.count_trials(study) == (2, 0)
     assert sum(t.state == TrialState.COMPLETE for t in trials) == 2
     assert (out / "best.yaml").is_file()
@@ -251,14 +295,14 @@ def _has_study(storage: Path) -> bool:
 def test_stale_trials_by_heartbeat_and_dead_process(tmp_path: Path) -> None:
     """Trials of dead workers become FAIL and are queued again; live ones are left alone."""
     study = optuna.create_study(study_name="h", storage=T.make_storage(tmp_path / "h.log"))
-    storage = study._storage
+    backend = study._storage
     done = subprocess.run(
         [sys.executable, "-c", "import os; print(os.getpid())"],
         check=True,
         capture_output=True,
         text=True,
     )
-    me = T._worker_identity()
+    me = worker_identity()
     workers = {
         "dead_here": {**me, "pid": int(done.stdout), "start": None},
         "silent_elsewhere": {**me, "machine": "other-host"},
@@ -268,12 +312,12 @@ def test_stale_trials_by_heartbeat_and_dead_process(tmp_path: Path) -> None:
     for name, worker in workers.items():
         trial = study.ask()
         trial.suggest_float("x", 0.0, 1.0)
-        storage.set_trial_system_attr(trial._trial_id, T._WORKER_ATTR, worker)
-        storage.set_trial_system_attr(trial._trial_id, T._HEARTBEAT_ATTR, time.time())
+        backend.set_trial_system_attr(trial._trial_id, WORKER_ATTR, worker)
+        backend.set_trial_system_attr(trial._trial_id, HEARTBEAT_ATTR, time.time())
         trials[name] = trial.number
     time.sleep(1.5)  # past the grace period of 1 s, except for the one that beats again:
     alive_id = study.trials[trials["alive_elsewhere"]]._trial_id
-    storage.set_trial_system_attr(alive_id, T._HEARTBEAT_ATTR, time.time())
+    backend.set_trial_system_attr(alive_id, HEARTBEAT_ATTR, time.time())
     failed = T.fail_stale_trials(study, grace_period=1)
     assert sorted(failed) == sorted([trials["dead_here"], trials["silent_elsewhere"]])
     states = {name: study.trials[n].state for name, n in trials.items()}
@@ -284,7 +328,7 @@ def test_stale_trials_by_heartbeat_and_dead_process(tmp_path: Path) -> None:
     }
     waiting = study.get_trials(states=(TrialState.WAITING,))
     assert sorted(t.system_attrs["failed_trial"] for t in waiting) == sorted(failed)
-    assert all(T._WORKER_ATTR not in t.system_attrs for t in waiting)
+    assert all(WORKER_ATTR not in t.system_attrs for t in waiting)
     # A retried failure is replaced by its retry: 0 finished, 1 running.
     assert T.count_trials(study) == (0, 1)
     assert T.fail_stale_trials(study, grace_period=60) == []  # the live one is left alone
@@ -294,36 +338,36 @@ def test_stale_trials_by_heartbeat_and_dead_process(tmp_path: Path) -> None:
     assert len(study.trials) == 5
 
 
-# --- pruning and failures -----------------------------------------------------------------
-class _PruneAfterFirstReport(optuna.pruners.BasePruner):
-    def prune(self, study: optuna.Study, trial: optuna.trial.FrozenTrial) -> bool:
-        return len(trial.intermediate_values) >= 2
+# --- several seeds and their aggregate -----------------------------------------------------
+def test_aggregates_of_per_seed_values() -> None:
+    values = [0.9, 0.3, 0.6]
+    assert objective.aggregate(values, "worst") == 0.3
+    assert objective.aggregate(values, "mean") == pytest.approx(0.6)
+    assert objective.aggregate(values, "mean-std") == pytest.approx(0.6 - np.std(values))
+    assert objective.aggregate([0.5], "mean-std") == 0.5  # one seed: every aggregate is it
+    assert math.isnan(objective.aggregate([0.5, math.nan], "worst"))  # NaN: the trial fails
+    with pytest.raises(ValueError, match="Unknown aggregate 'median'"):
+        objective.aggregate(values, "median")
 
 
-def in_memory_settings(**overrides: Any) -> Any:
-    """Settings of a one-trial, in-memory study of PPO-PPO on the bandit."""
-    kwargs = {
-        "n_trials": 1, "n_seeds": 1, "metric": "auto", "storage": None, "study_name": None,
-        "timeout": None, "n_jobs": 1, "sampler_seed": 0, "n_startup_trials": 2,
-        "pruner": "median", "warmup_fraction": 0.25, "heartbeat_interval": 60,
-        "grace_period": None, "max_retry": 2, **FAST,
-    }
-    return T._make_settings(ENV, "ppo-ppo", **{**kwargs, **overrides})
-
-
-def test_pruned_trial_stops_training() -> None:
-    settings = in_memory_settings(
-        n_seeds=2, n_startup_trials=0, warmup_fraction=0.0, budget=600, eval_freq=100
-    )
-    study = optuna.create_study(direction="maximize", pruner=_PruneAfterFirstReport())
-    study.optimize(T._Objective(settings, own_heartbeat=False), n_trials=1)
+@pytest.mark.parametrize("how", ["worst", "mean-std"])
+def test_a_trial_trains_every_seed_and_scores_their_aggregate(how: str) -> None:
+    study = T.tune(ENV, "ppo-ppo", n_trials=1, **{**FAST, "n_seeds": 2}, aggregate=how)
+    assert study.user_attrs["settings"]["seeds"] == [0, 1]
+    assert study.user_attrs["settings"]["aggregate"] == how
     trial = study.trials[0]
-    assert trial.state == TrialState.PRUNED
-    assert sorted(trial.intermediate_values) == [0, 100]  # stopped at the 2nd evaluation
-    assert "seed_1.mean_return" not in trial.user_attrs  # the second seed never ran
-
-    pruner = T._make_pruner(settings)
-    assert isinstance(pruner, optuna.pruners.MedianPruner)
+    per_seed = [trial.user_attrs[f"seed_{s}.value"] for s in (0, 1)]
+    assert trial.user_attrs["seed_values"] == per_seed
+    assert trial.user_attrs["seeds"] == [0, 1]
+    assert per_seed[0] != per_seed[1]  # other seeds, other runs
+    assert trial.value == pytest.approx(objective.aggregate(per_seed, how))
+    assert trial.user_attrs["mean_return"] == pytest.approx(np.mean(per_seed))
+    # The pruner saw seed 0's curve, then the running aggregate of seeds 0 and 1, at
+    # seed * (budget + 1) + steps.
+    steps = trial.intermediate_values
+    assert sorted(steps) == [0, 150, 300, 301, 451, 601]
+    assert steps[300] == pytest.approx(per_seed[0])
+    assert steps[601] == pytest.approx(trial.value)
 
 
 class _PruneFrom(optuna.pruners.BasePruner):
@@ -336,18 +380,161 @@ class _PruneFrom(optuna.pruners.BasePruner):
         return max(trial.intermediate_values, default=-1) >= self.step
 
 
+def test_pruning_with_several_seeds_stops_in_any_seed_but_never_at_the_end() -> None:
+    settings = in_memory_settings(n_seeds=2, warmup_fraction=0.0, budget=300, eval_freq=150)
+    # Every evaluation of the last seed but its final one can prune the trial.
+    for prune_from, state in ((601, TrialState.COMPLETE), (451, TrialState.PRUNED)):
+        study = optuna.create_study(direction="maximize", pruner=_PruneFrom(prune_from))
+        study.optimize(objective.Objective(settings, own_heartbeat=False), n_trials=1)
+        assert study.trials[0].state == state, prune_from
+    assert max(study.trials[0].intermediate_values) == 451
+    # Pruned at the start of seed 1: seed 0 is recorded, seed 1 is not.
+    study = optuna.create_study(direction="maximize", pruner=_PruneFrom(301))
+    study.optimize(objective.Objective(settings, own_heartbeat=False), n_trials=1)
+    trial = study.trials[0]
+    assert trial.state == TrialState.PRUNED
+    assert "seed_0.value" in trial.user_attrs and "seed_1.value" not in trial.user_attrs
+    assert trial.user_attrs["seed_values"] == [trial.user_attrs["seed_0.value"]]
+
+
+def test_a_study_from_before_the_aggregate_resumes_as_the_mean(tmp_path: Path) -> None:
+    storage = tmp_path / "study.log"
+    study = T.tune(ENV, "ppo-ppo", n_trials=1, storage=storage, study_name="old", **FAST)
+    old = {k: v for k, v in study.user_attrs["settings"].items() if k not in ("aggregate", "seeds")}
+    study.set_user_attr("settings", old)  # as `pamdp tune` wrote it before
+    resumed = T.tune(
+        ENV, "ppo-ppo", n_trials=1, storage=storage, study_name="old", aggregate="mean", **FAST
+    )
+    assert len(resumed.trials) == 1
+    with pytest.raises(ValueError, match="aggregate 'mean' -> 'worst'"):
+        T.tune(ENV, "ppo-ppo", n_trials=1, storage=storage, study_name="old", **FAST)
+    T.write_report(resumed, tmp_path / "out")  # reports of old studies still work
+    report = (tmp_path / "out" / "report.md").read_text()
+    assert "objective: mean of the final mean_return" in report
+
+
+# --- the preset block as trial 0 ----------------------------------------------------------
+def test_preset_values_map_onto_the_search_space(monkeypatch: pytest.MonkeyPatch) -> None:
+    """Platform's dqn-sac block lies inside the space: its parameters rebuild it exactly, also
+    where two parameters make one kwarg (cycle_steps, DQN's gradient_steps)."""
+    monkeypatch.setattr(preset, "preset_file", preset_file)  # the packaged presets
+    hyper, source = preset.preset_hyperparams("Platform-v0", "dqn-sac")
+    assert source == "Platform-v0.yaml, block dqn-sac"
+    params, fixed = preset.space_params("dqn-sac", hyper)
+    assert fixed == {}
+    rebuilt = T.sample_hyperparams(optuna.trial.FixedTrial(params), "dqn-sac")
+    for role in ("hybrid", "discrete", "continuous"):
+        assert {k: rebuilt[role][k] for k in hyper[role]} == hyper[role], role
+    assert params["hybrid.continuous_share"] == 2 and params["discrete.subsample_steps"] == 4
+    # Keys the block leaves out take the algorithm's defaults (SB3's PPO: 3e-4, gamma 0.99).
+    hyper, _ = preset.preset_hyperparams("Platform-v0", "ppo-sac")
+    params, fixed = preset.space_params("ppo-sac", hyper)
+    assert params["discrete.learning_rate"] == 3e-4 and params["discrete.gamma"] == 0.99
+    assert params["discrete.n_steps"] == hyper["discrete"]["n_steps"]
+    # What the space cannot say is fixed: SAC's auto_0.05, and PPO's net_arch left at SB3's.
+    assert fixed == {"continuous.ent_coef": "auto_0.05", "discrete.policy_kwargs.net_arch": None}
+
+
+def test_trial_0_trains_the_preset_block_and_the_report_compares_it(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    trained: list[dict] = []
+    train = objective.Objective._train
+
+    def spy(self: Any, trial: optuna.Trial, hyper: dict, *args: Any) -> Evaluation:
+        trained.append(hyper)
+        return train(self, trial, hyper, *args)
+
+    monkeypatch.setattr(objective.Objective, "_train", spy)
+    study = T.tune(ENV, "ppo-ppo", n_trials=3, **FAST)
+    first = study.trials[0]
+    block = yaml.safe_load(FAST_PRESET)
+    expected = {
+        "hybrid": {**block["default"]["hybrid"], **block["ppo-ppo"]["hybrid"]},
+        "discrete": block["ppo-ppo"]["discrete"],
+        "continuous": block["ppo-ppo"]["continuous"],
+    }
+    attr = first.user_attrs[PRESET_ATTR]
+    assert attr["hyperparams"] == expected and trained[0] == expected
+    assert first.user_attrs["hyperparams"] == expected
+    # Its parameters are the block's where the space can say them; the rest is fixed for it.
+    assert first.params["discrete.batch_size"] == 32
+    assert first.params["hybrid.discrete_turn"] == 512
+    assert first.params["hybrid.continuous_share"] == 2
+    assert first.params["hybrid.partner_epsilon"] == 0.1
+    assert attr["fixed"]["discrete.ent_coef"] == 0.0  # below the space's log range
+    assert attr["fixed"]["discrete.n_steps"] == 64  # not one of its choices
+    assert all(PRESET_ATTR not in t.user_attrs for t in study.trials[1:])
+    assert trained[1] == study.trials[1].user_attrs["hyperparams"] != expected
+
+    T.write_report(study, tmp_path)
+    report = (tmp_path / "report.md").read_text()
+    best = study.best_trial
+    line = (
+        f"preset block (trial 0): {T.report.fmt(first.value)}; best trial: trial "
+        f"{best.number}, {T.report.fmt(best.value)}"
+    )
+    assert line in report
+    verdict = "is the best trial" if best.number == 0 else "The best trial beats the preset"
+    assert verdict in report
+    assert "`discrete.ent_coef` (0)" in report
+    assert "| 0 (preset) | COMPLETE |" in report  # the seeds table
+
+
+def test_a_study_without_a_preset_file_has_no_preset_trial(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    monkeypatch.setattr(preset, "preset_file", lambda env_id: tmp_path / "none.yaml")
+    study = T.tune(ENV, "ppo-ppo", n_trials=1, **FAST)
+    assert PRESET_ATTR not in study.trials[0].user_attrs
+    T.write_report(study, tmp_path / "out")
+    assert "No preset trial" in (tmp_path / "out" / "report.md").read_text()
+
+
+# --- pruning and failures -----------------------------------------------------------------
+class _PruneAfterFirstReport(optuna.pruners.BasePruner):
+    def prune(self, study: optuna.Study, trial: optuna.trial.FrozenTrial) -> bool:
+        return len(trial.intermediate_values) >= 2
+
+
+def in_memory_settings(**overrides: Any) -> Any:
+    """Settings of a one-trial, in-memory study of PPO-PPO on the bandit."""
+    kwargs = {
+        "n_trials": 1, "aggregate": "worst", "metric": "auto", "storage": None, "study_name": None,
+        "timeout": None, "n_jobs": 1, "sampler_seed": 0, "n_startup_trials": 2,
+        "pruner": "median", "warmup_fraction": 0.25, "heartbeat_interval": 60,
+        "grace_period": None, "max_retry": 2, **FAST,
+    }
+    return make_settings(ENV, "ppo-ppo", **{**kwargs, **overrides})
+
+
+def test_pruned_trial_stops_training() -> None:
+    settings = in_memory_settings(
+        n_seeds=2, n_startup_trials=0, warmup_fraction=0.0, budget=600, eval_freq=100
+    )
+    study = optuna.create_study(direction="maximize", pruner=_PruneAfterFirstReport())
+    study.optimize(objective.Objective(settings, own_heartbeat=False), n_trials=1)
+    trial = study.trials[0]
+    assert trial.state == TrialState.PRUNED
+    assert sorted(trial.intermediate_values) == [0, 100]  # stopped at the 2nd evaluation
+    assert "seed_1.mean_return" not in trial.user_attrs  # the second seed never ran
+
+    pruner = workers.make_pruner(settings)
+    assert isinstance(pruner, optuna.pruners.MedianPruner)
+
+
 def test_a_trial_that_reached_its_budget_is_not_pruned() -> None:
     settings = in_memory_settings(warmup_fraction=0.0, budget=300, eval_freq=150)
     for prune_from, state in ((300, TrialState.COMPLETE), (150, TrialState.PRUNED)):
         study = optuna.create_study(direction="maximize", pruner=_PruneFrom(prune_from))
-        study.optimize(T._Objective(settings, own_heartbeat=False), n_trials=1)
+        study.optimize(objective.Objective(settings, own_heartbeat=False), n_trials=1)
         assert study.trials[0].state == state, prune_from
     assert max(study.trials[0].intermediate_values) == 150  # the pruned one stopped there
 
 
 def test_median_pruner_prunes_a_poor_trial() -> None:
     settings = in_memory_settings()
-    study = optuna.create_study(direction="maximize", pruner=T._make_pruner(settings))
+    study = optuna.create_study(direction="maximize", pruner=workers.make_pruner(settings))
 
     def objective(trial: optuna.Trial) -> float:
         level = trial.suggest_float("level", 0.0, 1.0)
@@ -371,12 +558,14 @@ def test_invalid_hyperparameters_are_pruned_and_nan_fails(monkeypatch: pytest.Mo
 
     monkeypatch.setitem(T.SAMPLERS, "ppo", invalid_ppo)
     study = T.tune(ENV, "ppo-ppo", n_trials=2, **FAST)
-    assert _states(study) == {"PRUNED": 2}
-    assert all("n_steps" in t.user_attrs["error"] for t in study.trials)
+    # Trial 0 trains the preset block as it is, whatever the space samples.
+    assert _states(study) == {"COMPLETE": 1, "PRUNED": 1}
+    assert PRESET_ATTR in study.trials[0].user_attrs
+    assert "n_steps" in study.trials[1].user_attrs["error"]
 
     monkeypatch.undo()
     nan = Evaluation(np.array([math.nan]), np.array([3]), np.array([]))
-    monkeypatch.setattr(T._Objective, "_train", lambda self, *a, **k: nan)
+    monkeypatch.setattr(objective.Objective, "_train", lambda self, *a, **k: nan)
     study = T.tune(ENV, "ppo-ppo", n_trials=2, **FAST)  # failures count: the study ends
     assert _states(study) == {"FAIL": 2}
     assert study.trials[0].user_attrs["error"] == "the objective is nan"
@@ -395,6 +584,8 @@ def test_invalid_hyperparameters_are_pruned_and_nan_fails(monkeypatch: pytest.Mo
         ({"metric": "success_rate"}, "does not report is_success"),
         ({"env_id": "NoSuchEnv-v0"}, "Unknown environment 'NoSuchEnv-v0'"),
         ({"n_jobs": 2}, "n_jobs > 1 needs a storage"),
+        ({"n_seeds": 0}, "n_seeds must be a positive integer"),
+        ({"aggregate": "median"}, "Unknown aggregate 'median'"),
     ],
 )
 def test_bad_input_is_a_clear_value_error(kwargs: dict, message: str) -> None:

@@ -1,0 +1,251 @@
+"""Search spaces: one small sampler per algorithm (rl-zoo3's ``hyperparams_opt.py`` style) in
+:data:`SAMPLERS`, keyed by the algorithm's registered name, and the pairing's own space.
+
+A new algorithm plugs in with one entry: ``SAMPLERS["name"] = sample_name``, where
+``sample_name(trial, prefix)`` returns the algorithm's constructor kwargs and names every
+parameter it suggests ``f"{prefix}.{name}"`` (``prefix`` is the agent's role).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+from typing import Any
+
+from optuna.trial import BaseTrial
+
+from pamdp.hybrid.algorithms import algorithm_names
+
+#: A search space: ``sampler(trial, prefix) -> constructor kwargs``; every parameter it
+#: suggests is named ``f"{prefix}.{name}"``.
+Sampler = Callable[[BaseTrial, str], dict[str, Any]]
+
+
+_GAMMAS = [0.9, 0.95, 0.98, 0.99, 0.995, 0.999]
+_NET_ARCHS = {"small": [64, 64], "medium": [256, 256], "large": [400, 300]}
+
+
+def _gamma(trial: BaseTrial, prefix: str) -> float:
+    return trial.suggest_categorical(f"{prefix}.gamma", _GAMMAS)
+
+
+def _net_arch(trial: BaseTrial, prefix: str, sizes: Sequence[str] = ("small", "medium")) -> list:
+    return list(_NET_ARCHS[trial.suggest_categorical(f"{prefix}.net_arch", list(sizes))])
+
+
+def sample_ppo(trial: BaseTrial, prefix: str) -> dict[str, Any]:
+    """PPO: rollout length, minibatch size, learning rate, discount, GAE λ, epochs, clipping,
+    entropy bonus, gradient clipping and network size."""
+    return {
+        "n_steps": trial.suggest_categorical(f"{prefix}.n_steps", [256, 512, 1024, 2048]),
+        "batch_size": trial.suggest_categorical(f"{prefix}.batch_size", [32, 64, 128, 256]),
+        "learning_rate": trial.suggest_float(f"{prefix}.learning_rate", 1e-5, 3e-3, log=True),
+        "gamma": _gamma(trial, prefix),
+        "gae_lambda": trial.suggest_categorical(
+            f"{prefix}.gae_lambda", [0.8, 0.9, 0.95, 0.98, 1.0]
+        ),
+        "n_epochs": trial.suggest_categorical(f"{prefix}.n_epochs", [1, 5, 10, 20]),
+        "clip_range": trial.suggest_categorical(f"{prefix}.clip_range", [0.1, 0.2, 0.3]),
+        "ent_coef": trial.suggest_float(f"{prefix}.ent_coef", 1e-8, 0.1, log=True),
+        "max_grad_norm": trial.suggest_categorical(f"{prefix}.max_grad_norm", [0.3, 0.5, 1.0, 5.0]),
+        "policy_kwargs": {"net_arch": _net_arch(trial, prefix)},
+    }
+
+
+def sample_a2c(trial: BaseTrial, prefix: str) -> dict[str, Any]:
+    """A2C: rollout length, learning rate, discount, GAE λ, entropy and value coefficients,
+    gradient clipping, advantage normalisation and network size."""
+    return {
+        "n_steps": trial.suggest_categorical(f"{prefix}.n_steps", [5, 8, 16, 32, 64, 128]),
+        "learning_rate": trial.suggest_float(f"{prefix}.learning_rate", 1e-5, 3e-3, log=True),
+        "gamma": _gamma(trial, prefix),
+        "gae_lambda": trial.suggest_categorical(
+            f"{prefix}.gae_lambda", [0.8, 0.9, 0.95, 0.98, 1.0]
+        ),
+        "ent_coef": trial.suggest_float(f"{prefix}.ent_coef", 1e-8, 0.1, log=True),
+        "vf_coef": trial.suggest_categorical(f"{prefix}.vf_coef", [0.25, 0.5, 0.75, 1.0]),
+        "max_grad_norm": trial.suggest_categorical(f"{prefix}.max_grad_norm", [0.3, 0.5, 1.0, 5.0]),
+        "normalize_advantage": trial.suggest_categorical(
+            f"{prefix}.normalize_advantage", [False, True]
+        ),
+        "policy_kwargs": {"net_arch": _net_arch(trial, prefix)},
+    }
+
+
+def _off_policy_common(trial: BaseTrial, prefix: str, batch_sizes: list[int]) -> dict[str, Any]:
+    return {
+        "learning_rate": trial.suggest_float(f"{prefix}.learning_rate", 1e-5, 3e-3, log=True),
+        "gamma": _gamma(trial, prefix),
+        "batch_size": trial.suggest_categorical(f"{prefix}.batch_size", batch_sizes),
+        "buffer_size": trial.suggest_categorical(
+            f"{prefix}.buffer_size", [10_000, 100_000, 1_000_000]
+        ),
+        "learning_starts": trial.suggest_categorical(
+            f"{prefix}.learning_starts", [0, 100, 1000, 5000]
+        ),
+    }
+
+
+def sample_dqn(trial: BaseTrial, prefix: str) -> dict[str, Any]:
+    """DQN: learning rate, discount, minibatch and buffer size, warm-up, ε schedule, training
+    frequency (gradient steps = ``train_freq // subsample_steps``), target updates and network
+    size."""
+    kwargs = _off_policy_common(trial, prefix, [32, 64, 128, 256])
+    train_freq = trial.suggest_categorical(f"{prefix}.train_freq", [1, 4, 8, 16])
+    subsample = trial.suggest_categorical(f"{prefix}.subsample_steps", [1, 2, 4, 8])
+    kwargs.update(
+        {
+            "train_freq": train_freq,
+            "gradient_steps": max(train_freq // subsample, 1),
+            # > 0: SB3's linear schedule divides by it.
+            "exploration_fraction": trial.suggest_float(
+                f"{prefix}.exploration_fraction", 0.05, 0.5
+            ),
+            "exploration_final_eps": trial.suggest_float(
+                f"{prefix}.exploration_final_eps", 0.0, 0.2
+            ),
+            "target_update_interval": trial.suggest_categorical(
+                f"{prefix}.target_update_interval", [100, 500, 1000, 5000, 10_000]
+            ),
+            "policy_kwargs": {"net_arch": _net_arch(trial, prefix)},
+        }
+    )
+    return kwargs
+
+
+def sample_qrdqn(trial: BaseTrial, prefix: str) -> dict[str, Any]:
+    """QR-DQN (sb3-contrib): DQN's space plus the number of quantiles."""
+    kwargs = sample_dqn(trial, prefix)
+    kwargs["policy_kwargs"]["n_quantiles"] = trial.suggest_categorical(
+        f"{prefix}.n_quantiles", [25, 50, 100, 200]
+    )
+    return kwargs
+
+
+def _actor_critic_common(trial: BaseTrial, prefix: str) -> dict[str, Any]:
+    kwargs = _off_policy_common(trial, prefix, [64, 128, 256, 512])
+    train_freq = trial.suggest_categorical(f"{prefix}.train_freq", [1, 4, 8, 16, 32])
+    kwargs.update(
+        {
+            "train_freq": train_freq,
+            "gradient_steps": train_freq,
+            "tau": trial.suggest_categorical(f"{prefix}.tau", [0.001, 0.005, 0.01, 0.02, 0.05]),
+        }
+    )
+    return kwargs
+
+
+def sample_sac(trial: BaseTrial, prefix: str) -> dict[str, Any]:
+    """SAC: learning rate, discount, minibatch and buffer size, warm-up, training frequency
+    (one gradient step per environment step), Polyak τ, entropy coefficient and network size."""
+    kwargs = _actor_critic_common(trial, prefix)
+    ent_coef = trial.suggest_categorical(
+        f"{prefix}.ent_coef", ["auto", "auto_0.1", "0.01", "0.001"]
+    )
+    kwargs["ent_coef"] = ent_coef if ent_coef.startswith("auto") else float(ent_coef)
+    kwargs["policy_kwargs"] = {"net_arch": _net_arch(trial, prefix, ("small", "medium", "large"))}
+    return kwargs
+
+
+def sample_tqc(trial: BaseTrial, prefix: str) -> dict[str, Any]:
+    """TQC (sb3-contrib): SAC's space plus the number of dropped top quantiles."""
+    kwargs = sample_sac(trial, prefix)
+    kwargs["top_quantiles_to_drop_per_net"] = trial.suggest_categorical(
+        f"{prefix}.top_quantiles_to_drop_per_net", [0, 1, 2, 3, 5]
+    )
+    return kwargs
+
+
+def sample_td3(trial: BaseTrial, prefix: str) -> dict[str, Any]:
+    """TD3: the actor-critic space plus the policy delay and the target smoothing noise.
+
+    No exploration noise is sampled: ``action_noise`` is an object, which a preset file cannot
+    hold; exploration comes from the random warm-up (``learning_starts``) and the partner.
+    """
+    kwargs = _actor_critic_common(trial, prefix)
+    kwargs["policy_delay"] = trial.suggest_categorical(f"{prefix}.policy_delay", [1, 2, 3])
+    kwargs["target_policy_noise"] = trial.suggest_categorical(
+        f"{prefix}.target_policy_noise", [0.1, 0.2, 0.3]
+    )
+    kwargs["policy_kwargs"] = {"net_arch": _net_arch(trial, prefix, ("small", "medium", "large"))}
+    return kwargs
+
+
+def sample_ddpg(trial: BaseTrial, prefix: str) -> dict[str, Any]:
+    """DDPG: the actor-critic space (see :func:`sample_td3` about exploration noise)."""
+    kwargs = _actor_critic_common(trial, prefix)
+    kwargs["policy_kwargs"] = {"net_arch": _net_arch(trial, prefix, ("small", "medium", "large"))}
+    return kwargs
+
+
+#: Search space of each algorithm, by its registered name (:mod:`pamdp.hybrid.algorithms`).
+SAMPLERS: dict[str, Sampler] = {
+    "ppo": sample_ppo,
+    "a2c": sample_a2c,
+    "dqn": sample_dqn,
+    "qrdqn": sample_qrdqn,
+    "sac": sample_sac,
+    "tqc": sample_tqc,
+    "td3": sample_td3,
+    "ddpg": sample_ddpg,
+}
+
+
+def sample_hybrid(trial: BaseTrial, prefix: str = "hybrid") -> dict[str, Any]:
+    """The pairing's :class:`~pamdp.HybridPolicy` kwargs.
+
+    ``{prefix}.discrete_turn`` is the discrete agent's turn (PAMDP steps) and
+    ``{prefix}.continuous_share`` the continuous agent's turn as a multiple of it, together
+    ``cycle_steps``; ``{prefix}.partner_exploration`` and ``{prefix}.partner_epsilon`` are
+    passed through.
+    """
+    discrete_turn = trial.suggest_categorical(f"{prefix}.discrete_turn", [512, 1024, 2048])
+    share = trial.suggest_categorical(f"{prefix}.continuous_share", [1, 2, 3])
+    exploration = trial.suggest_categorical(f"{prefix}.partner_exploration", ["discrete", "both"])
+    epsilon = trial.suggest_float(f"{prefix}.partner_epsilon", 0.0, 0.3, step=0.05)
+    return {
+        "cycle_steps": [discrete_turn, discrete_turn * share],
+        "partner_exploration": exploration,
+        "partner_epsilon": round(epsilon, 4),
+    }
+
+
+def sample_hyperparams(trial: BaseTrial, pair: str) -> dict[str, dict[str, Any]]:
+    """All kwargs of one trial: ``{"hybrid": ..., "discrete": ..., "continuous": ...}``.
+
+    With ``optuna.trial.FixedTrial(params)`` this rebuilds the kwargs of a finished trial.
+    """
+    discrete, continuous = parse_pair(pair)
+    return {
+        "hybrid": sample_hybrid(trial, "hybrid"),
+        "discrete": SAMPLERS[discrete](trial, "discrete"),
+        "continuous": SAMPLERS[continuous](trial, "continuous"),
+    }
+
+
+def parse_pair(pair: str) -> tuple[str, str]:
+    """``"ppo-sac"`` -> ``("ppo", "sac")``, checking both have a search space and can play
+    their role.
+
+    :raises ValueError: for a malformed pair, an algorithm without a search space, or one that
+        cannot play its half (e.g. SAC as the discrete agent).
+    """
+    parts = str(pair).lower().split("-")
+    if len(parts) != 2 or not all(parts):
+        raise ValueError(
+            f"--pair must be DISCRETE-CONTINUOUS, e.g. ppo-sac or dqn-td3; got {pair!r}."
+        )
+    for role, name in zip(("discrete", "continuous"), parts):
+        allowed = [n for n in algorithm_names(role) if n in SAMPLERS]
+        if name not in SAMPLERS:
+            raise ValueError(
+                f"No search space for algorithm {name!r}; the {role} half can be one of "
+                f"{', '.join(allowed)}."
+            )
+        if name not in allowed:
+            raise ValueError(
+                f"{name!r} cannot be the {role} half of the pair (it only acts in "
+                f"{'continuous' if role == 'discrete' else 'discrete'} action spaces); choose "
+                f"one of {', '.join(allowed)}."
+            )
+    return parts[0], parts[1]
+
