@@ -72,7 +72,7 @@ def space_params(pair: str, hyper: Mapping[str, Mapping[str, Any]]) -> tuple[dic
     for role, name in (("discrete", discrete), ("continuous", continuous)):
         try:
             cls: Callable = resolve_algorithm(name, role)[0]
-        except ImportError:  # sb3-contrib missing: every trial will fail anyway
+        except (ImportError, ValueError, TypeError):  # e.g. sb3-contrib missing
             cls = _no_defaults
         spaces[role] = (SAMPLERS[name], cls)
     params: dict[str, Any] = {}
@@ -103,7 +103,7 @@ def enqueue_preset(study: optuna.Study, env_id: str, pair: str) -> bool:
     hyper, source = found
     params, fixed = space_params(pair, hyper)
     attr = {"source": source, "hyperparams": hyper, "fixed": fixed}
-    study.enqueue_trial(params, user_attrs={PRESET_ATTR: attr})
+    study.enqueue_trial(params, user_attrs={PRESET_ATTR: attr}, skip_if_exists=True)
     _log.info(
         f"The first trial is the preset ({source}); {len(fixed)} of its keys are outside the "
         "search space and fixed for it."

@@ -257,6 +257,10 @@ def tune(
 ) -> optuna.Study:
     """Tune the hyperparameters of the pair ``pair`` on ``env_id``.
 
+    The first trial of a new study trains the environment's preset block
+    (:func:`pamdp.experiments.tune.preset.enqueue_preset`); every trial trains ``n_seeds``
+    seeds and scores their ``aggregate`` (:mod:`pamdp.experiments.tune.objective`).
+
     :param env_id: a registered PAMDP id, e.g. ``"Platform-v0"``.
     :param env_wrapper: ``"module:Class"`` of a wrapper for every environment (e.g. Goal's
         17 features, ``pamdp.wrappers.goal_features:GoalObservationWrapper``); it is written
