@@ -232,10 +232,9 @@ def test_tune_trains_in_the_wrapped_environment(tmp_path: Path):
 
     with pytest.raises(ValueError, match="Cannot import 'nowhere:Nothing'"):
         tune.tune("PamdpBandit-v0", "ppo-ppo", budget=64, n_trials=1, env_wrapper="nowhere:Nothing")
-    study = tune.tune(
-        "PamdpBandit-v0", "ppo-ppo", budget=64, n_trials=1, n_seeds=1, eval_freq=64,
-        n_eval_episodes=2,
-        env_wrapper="gymnasium.wrappers:RecordEpisodeStatistics",
+    study = tune.tune(  # dqn-sac: its preset trial (SB3 defaults) makes no update in 64 steps
+        "PamdpBandit-v0", "dqn-sac", budget=64, n_trials=1, n_seeds=1, eval_freq=64,
+        n_eval_episodes=2, env_wrapper="gymnasium.wrappers:RecordEpisodeStatistics",
     )
     wrapper = "gymnasium.wrappers:RecordEpisodeStatistics"
     assert study.user_attrs["settings"]["env_wrapper"] == wrapper
