@@ -30,9 +30,10 @@ from typing import Any
 import numpy as np
 import optuna
 
+from pamdp.checks import one_line
 from pamdp.evaluation import Evaluation
 from pamdp.experiments.tune.preset import PRESET_ATTR
-from pamdp.experiments.tune.settings import Settings, one_line
+from pamdp.experiments.tune.settings import Settings
 from pamdp.experiments.tune.spaces import parse_pair, sample_hyperparams
 from pamdp.experiments.tune.storage import WORKER_ATTR, heartbeat, worker_identity
 from pamdp.presets import env_factory, sb3_arguments

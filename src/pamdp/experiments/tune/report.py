@@ -18,8 +18,9 @@ import yaml
 from optuna.exceptions import ExperimentalWarning
 from optuna.trial import FrozenTrial, TrialState
 
+from pamdp.checks import one_line
 from pamdp.experiments.tune.preset import PRESET_ATTR
-from pamdp.experiments.tune.settings import LEGACY_STUDY_VALUES, one_line
+from pamdp.experiments.tune.settings import LEGACY_STUDY_VALUES
 from pamdp.experiments.tune.spaces import sample_hyperparams
 from pamdp.save_util import atomic_write_text
 

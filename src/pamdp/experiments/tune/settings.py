@@ -13,7 +13,7 @@ import gymnasium as gym
 import optuna
 
 import pamdp  # noqa: F401  (registers the benchmark environments)
-from pamdp.base import positive_int
+from pamdp.checks import positive_int
 from pamdp.experiments.tune.spaces import parse_pair
 from pamdp.save_util import import_object
 
@@ -194,7 +194,3 @@ def make_settings(env_id: str, pair: str, **kw: Any) -> Settings:
     )
 
 
-def one_line(error: BaseException) -> str:
-    """``error`` as ``"Type: message"`` on one line."""
-    message = " ".join(str(error).split())
-    return f"{type(error).__name__}: {message}" if message else type(error).__name__

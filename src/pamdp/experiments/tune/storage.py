@@ -29,8 +29,8 @@ from optuna.exceptions import ExperimentalWarning
 from optuna.storages import BaseStorage
 from optuna.trial import FrozenTrial, TrialState
 
+from pamdp.checks import one_line
 from pamdp.experiments.tune.preset import PRESET_ATTR
-from pamdp.experiments.tune.settings import one_line
 
 WORKER_ATTR = "pamdp:worker"
 HEARTBEAT_ATTR = "pamdp:heartbeat"
