@@ -8,7 +8,7 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any, Protocol
 
-from omegaconf import DictConfig
+from omegaconf import DictConfig, OmegaConf
 
 from pamdp.experiments.config import ConfigError, get_method, sb3_kwargs
 from pamdp.experiments.methods import Kind
@@ -67,8 +67,8 @@ def make_hybrid(ctx: AgentContext) -> Agent:
     if cycle_steps is not None and not isinstance(cycle_steps, int):
         cycle_steps = tuple(cycle_steps)
     coordination = {
-        key: cfg[key]
-        for key in ("partner_exploration", "partner_epsilon", "reward_scale")
+        key: OmegaConf.to_container(cfg[key]) if OmegaConf.is_config(cfg[key]) else cfg[key]
+        for key in ("partner_exploration", "partner_epsilon", "reward_scale", "normalize")
         if cfg[key] is not None
     }
     return HybridPolicy(

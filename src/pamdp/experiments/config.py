@@ -65,6 +65,7 @@ class TrainConfig:
     partner_exploration: str | None = None
     partner_epsilon: Any = None
     reward_scale: float | None = None
+    normalize: Any = None
     n_envs: int | None = None
     eval_freq: int = MISSING
     n_eval_episodes: int = MISSING
@@ -90,7 +91,7 @@ def sb3_kwargs(node: Any) -> dict[str, Any]:
 DEFAULT_TIMESTEPS = 100_000
 #: The :class:`pamdp.HybridPolicy` options a preset may set (each a top-level key here).
 PRESET_OPTIONS = (
-    "cycle_steps", "partner_exploration", "partner_epsilon", "reward_scale", "n_envs"
+    "cycle_steps", "partner_exploration", "partner_epsilon", "reward_scale", "normalize", "n_envs"
 )
 
 
@@ -100,7 +101,7 @@ def apply_preset(cfg: DictConfig) -> DictConfig:
     What the command line or the YAML sets explicitly wins: the preset only fills
     ``discrete.kwargs`` and ``continuous.kwargs`` (merged key by key under the given ones),
     the pairing keys left ``null`` (``cycle_steps``, ``partner_exploration``,
-    ``partner_epsilon``, ``reward_scale``, ``n_envs``), ``env.wrapper`` and
+    ``partner_epsilon``, ``reward_scale``, ``normalize``, ``n_envs``), ``env.wrapper`` and
     ``total_timesteps``. Methods other than the hybrid pair have no presets; for them only the
     defaults of the budget and ``n_envs`` apply.
 
@@ -178,6 +179,16 @@ def check_config(cfg: DictConfig) -> None:
             "cycle_steps must be null, a positive integer or a pair [discrete, continuous] of "
             f"positive integers, got {OmegaConf.to_container(steps) if pair else steps!r}."
         )
+    if cfg.normalize is not None:
+        from pamdp.hybrid.normalization import Normalization  # imports SB3: only when needed
+
+        normalize = cfg.normalize
+        try:
+            Normalization.parse(
+                OmegaConf.to_container(normalize) if OmegaConf.is_config(normalize) else normalize
+            )
+        except ValueError as e:
+            raise ConfigError(str(e)) from None
     get_method(cfg.algo.name)
 
 

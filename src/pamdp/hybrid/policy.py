@@ -8,7 +8,7 @@ import io
 import math
 import os
 import sys
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
 from typing import Any, Literal
 
@@ -38,6 +38,12 @@ from pamdp.hybrid.algorithms import (
     algorithm_name,
     is_on_policy,
     resolve_algorithm,
+)
+from pamdp.hybrid.normalization import (
+    Normalization,
+    ViewNormalize,
+    ViewStatistics,
+    normalize_observation,
 )
 from pamdp.hybrid.views import DiscreteView, ParameterView, make_views, with_action
 from pamdp.save_util import (
@@ -130,6 +136,16 @@ class HybridPolicy(PamdpAgent):
         ``Monitor`` logs and SB3's ``ep_rew_mean`` stay in the environment's units. The
         published Goal agents learn from ``reward / 50`` (a goal pays 50), which keeps the
         values of order 1 that SB3's default learning rates and entropy settings assume.
+    :param normalize: normalise what each agent learns from, as SB3's ``VecNormalize`` does for
+        one agent, with running statistics per view (:mod:`pamdp.hybrid.normalization`):
+        ``True`` (observations and rewards), ``"obs"``, ``"reward"``, ``False`` (default), or a
+        mapping of ``norm_obs``, ``norm_reward``, ``clip_obs``, ``clip_reward`` and ``epsilon``
+        (SB3's defaults: ``True``, ``True``, 10, 10, 1e-8). Each view's statistics are updated
+        only while its agent learns; partner queries, :meth:`predict` and evaluations use them
+        without updating them. Only the state is normalised, not the parameter view's one-hot
+        of ``k``. Rewards are divided by the standard deviation of the view's discounted return
+        (with that agent's ``gamma``), after ``reward_scale``, which then matters only through
+        ``clip_reward`` and ``epsilon``. The statistics are saved in the checkpoint.
     :param seed: seed of the agents and the environments; the same seed gives the same run.
     :param device: torch device of both agents.
     :param tensorboard_log: directory for TensorBoard logs, one run per agent, named
@@ -162,6 +178,7 @@ class HybridPolicy(PamdpAgent):
         partner_exploration: PartnerExploration = "discrete",
         partner_epsilon: float | str = 0.0,
         reward_scale: float = 1.0,
+        normalize: bool | str | Mapping[str, Any] | None = False,
         seed: int | None = None,
         device: str = "auto",
         tensorboard_log: str | None = None,
@@ -177,16 +194,20 @@ class HybridPolicy(PamdpAgent):
         self.partner_epsilon = partner_epsilon
         self._partner_epsilon = _epsilon_schedule(partner_epsilon)
         self.reward_scale = _check_reward_scale(reward_scale)
+        self.normalize = Normalization.parse(normalize)
         self.seed = seed
         self.verbose = verbose
         self.tensorboard_log = tensorboard_log
         self._connect_envs(_make_venv(env, n_envs, vec_env_cls, seed, monitor_dir))
+        n_features = int(np.prod(self.observation_space.shape))
+        self.statistics = {role: ViewStatistics.new(n_features) for role in _ROLES}
         self.models: dict[Role, BaseAlgorithm] = {}
         self.algorithm_kwargs: dict[Role, dict[str, Any]] = {}
         for role in _ROLES:
             cls, kwargs = classes[role]
             self.algorithm_kwargs[role] = kwargs
-            self.models[role] = _build_model(cls, kwargs, self.views[role], role, seed, device)
+            self.models[role] = _build_model(cls, kwargs, self._learning_env(role), role, seed,
+                                             device)
         self.cycle_steps = self._turn_lengths(cycle_steps)
         #: ``(timesteps, Evaluation)`` of the periodic evaluations of the last ``learn`` call.
         self.eval_history: list[tuple[int, Evaluation]] = []
@@ -207,6 +228,20 @@ class HybridPolicy(PamdpAgent):
         self.live = discrete_view.live
         self.n_envs = venv.num_envs
 
+    def _learning_env(self, role: Role) -> VecEnv:
+        """What ``role``'s agent learns in: its view, through a :class:`ViewNormalize` if
+        :attr:`normalize` is set."""
+        if self.normalize is None:
+            return self.views[role]
+        return ViewNormalize(self.views[role], self.normalize, self.statistics[role])
+
+    def _observation_for(self, role: Role, obs: np.ndarray) -> np.ndarray:
+        """``obs`` as ``role``'s agent sees it: normalised by its view's statistics (which this
+        never updates) if observations are normalised."""
+        if self.normalize is None or not self.normalize.norm_obs:
+            return obs
+        return normalize_observation(obs, self.statistics[role].obs, self.normalize)
+
     def _connect_models(self) -> None:
         discrete, continuous = self.models["discrete"], self.models["continuous"]
         greedy_discrete = self.partner_exploration == "none"
@@ -215,7 +250,8 @@ class HybridPolicy(PamdpAgent):
         rng = np.random.default_rng(self.seed)
 
         def choose_k(obs: np.ndarray) -> np.ndarray:
-            ks = np.asarray(discrete.predict(obs, deterministic=greedy_discrete)[0])
+            seen = self._observation_for("discrete", obs)
+            ks = np.asarray(discrete.predict(seen, deterministic=greedy_discrete)[0])
             epsilon = schedule(continuous._current_progress_remaining)
             if epsilon > 0:
                 ks = ks.reshape(len(obs)).astype(np.int64)
@@ -224,12 +260,16 @@ class HybridPolicy(PamdpAgent):
             return ks
 
         self.views["discrete"].partner = lambda obs: continuous.predict(
-            obs, deterministic=greedy_continuous
+            self._observation_for("continuous", obs), deterministic=greedy_continuous
         )[0]
         self.views["continuous"].partner = choose_k
         for role in _ROLES:
-            name = f"{role}_{type(self.models[role]).__name__}"
-            self.models[role].set_logger(_make_logger(self.verbose, self.tensorboard_log, name))
+            model = self.models[role]
+            name = f"{role}_{type(model).__name__}"
+            model.set_logger(_make_logger(self.verbose, self.tensorboard_log, name))
+            normalizer = model.get_vec_normalize_env()
+            if normalizer is not None:
+                normalizer.gamma = model.gamma  # the view's return is discounted as its agent's
 
     def _turn_lengths(self, cycle_steps: int | tuple[int, int] | None) -> dict[Role, int]:
         wanted = DEFAULT_TURN_STEPS
@@ -351,9 +391,12 @@ class HybridPolicy(PamdpAgent):
         """Make ``role``'s model resume from the live environments' current state."""
         model, view = self.models[role], self.views[role]
         obs = view.current_obs()
-        model._last_obs = obs.copy()
+        model._last_obs = self._observation_for(role, obs)
         model._last_original_obs = obs.copy()
         model._last_episode_starts = self.live.episode_starts.copy()
+        normalizer = model.get_vec_normalize_env()
+        if normalizer is not None:
+            normalizer.hand_over()
 
     # --- acting ---------------------------------------------------------------------------
     def predict(
@@ -369,10 +412,13 @@ class HybridPolicy(PamdpAgent):
             infinite observation, or non-finite parameters from the continuous agent.
         """
         batch, single = self._observation_batch(observation)
-        ks = np.asarray(self.models["discrete"].predict(batch, deterministic=deterministic)[0])
+        discrete_obs = self._observation_for("discrete", batch)
+        discrete = self.models["discrete"].predict(discrete_obs, deterministic=deterministic)
+        ks = np.asarray(discrete[0])
         ks = ks.reshape(len(batch)).astype(np.int64)
-        parameter_obs = (
-            with_action(batch, ks, self.layout.n_actions) if self.include_action else batch
+        parameter_obs = self._observation_for(
+            "continuous",
+            with_action(batch, ks, self.layout.n_actions) if self.include_action else batch,
         )
         normalized = self.models["continuous"].predict(parameter_obs, deterministic=deterministic)
         env_params = self.layout.to_env(np.asarray(normalized[0]).reshape(len(batch), -1))
@@ -390,6 +436,10 @@ class HybridPolicy(PamdpAgent):
             "partner_exploration": self.partner_exploration,
             "partner_epsilon": self.partner_epsilon,
             "reward_scale": self.reward_scale,
+            "normalization": None if self.normalize is None else {
+                "settings": self.normalize.to_meta(),
+                **{role: self.statistics[role].to_meta() for role in _ROLES},
+            },
             "cycle_steps": [self.cycle_steps[r] for r in _ROLES],
             "layout": layout_to_meta(self.layout),
             "observation_shape": list(self.observation_space.shape),
@@ -435,6 +485,9 @@ class HybridPolicy(PamdpAgent):
             self.partner_epsilon = meta["partner_epsilon"]
             self._partner_epsilon = _epsilon_schedule(self.partner_epsilon)
             self.reward_scale = _check_reward_scale(meta.get("reward_scale", 1.0))
+            self.normalize, self.statistics = _normalization_from_meta(
+                meta.get("normalization"), int(np.prod(meta["observation_shape"]))
+            )
             if len(meta["cycle_steps"]) != 2 or min(meta["cycle_steps"]) < 1:
                 raise ValueError(f"cycle_steps must be two positive integers, got "
                                  f"{meta['cycle_steps']}.")
@@ -467,7 +520,9 @@ class HybridPolicy(PamdpAgent):
             algo_cls = classes[role]
             try:
                 self.models[role] = algo_cls.load(
-                    io.BytesIO(blobs[f"{role}.zip"]), env=self.views.get(role), device=device
+                    io.BytesIO(blobs[f"{role}.zip"]),
+                    env=self._learning_env(role) if self.views else None,
+                    device=device,
                 )
             except Exception as e:  # a damaged archive fails in many ways inside SB3
                 raise ValueError(
@@ -536,6 +591,28 @@ def _check_reward_scale(value: Any) -> float:
     ):
         raise ValueError(f"reward_scale must be a positive finite number, got {value!r}.")
     return float(value)
+
+
+def _normalization_from_meta(
+    meta: Any, n_features: int
+) -> tuple[Normalization | None, dict[Role, ViewStatistics]]:
+    """The ``normalization`` entry of ``hybrid.json`` (``None`` or absent in a checkpoint
+    saved without normalisation, or before it existed)."""
+    if meta is None:
+        return None, {role: ViewStatistics.new(n_features) for role in _ROLES}
+    if not isinstance(meta, dict) or "settings" not in meta:
+        raise ValueError("normalization must be null or an object with 'settings'.")
+    try:
+        settings = Normalization.parse(meta["settings"])
+    except ValueError as e:
+        raise ValueError(f"normalization.settings: {e}") from None
+    if settings is None:
+        raise ValueError("normalization.settings normalise nothing; save them as null.")
+    statistics = {
+        role: ViewStatistics.from_meta(meta.get(role), n_features, f"normalization.{role}")
+        for role in _ROLES
+    }
+    return settings, statistics
 
 
 def _epsilon_schedule(value: Any) -> Callable[[float], float]:

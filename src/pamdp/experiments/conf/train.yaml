@@ -46,6 +46,11 @@ partner_epsilon: null
 # Factor on the rewards both agents learn from (evaluations and logs stay unscaled); null: the
 # preset's, else 1.
 reward_scale: null
+# Normalise what the agents learn from, as SB3's VecNormalize does, with running statistics per
+# view (saved in the checkpoints): true (observations and rewards), obs, reward, false, or a
+# mapping of VecNormalize's norm_obs, norm_reward, clip_obs, clip_reward, epsilon, e.g.
+# normalize='{norm_reward: false, clip_obs: 5}'. null: the preset's, else false.
+normalize: null
 # Environment copies stepped together (each agent then takes one gradient step or rollout
 # step per n_envs PAMDP steps). null: the preset's, else 1.
 n_envs: null
