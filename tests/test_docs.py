@@ -15,6 +15,7 @@ MODULES = [
     "pamdp.wrappers.adapters",
     "pamdp.wrappers.decomposed",
     "pamdp.hybrid.views",
+    "pamdp.hybrid.normalization",
     "pamdp.hybrid.policy",
     "pamdp.presets",
 ]

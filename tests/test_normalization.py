@@ -343,3 +343,13 @@ def test_pamdp_train_refuses_a_bad_normalize_in_one_line(tmp_path):
         "pamdp train: error: normalize must be true, false, 'obs', 'reward' or a mapping of "
         "['norm_obs', 'norm_reward', 'clip_obs', 'clip_reward', 'epsilon'], got 'sometimes'."
     ], result.stderr
+
+
+def test_a_run_started_before_the_normalize_key_existed_still_resumes():
+    from pamdp.experiments.config import differences
+
+    before = {"seed": 0, "reward_scale": None}
+    assert differences(before, {**before, "normalize": None}) == []
+    assert differences(before, {**before, "normalize": True}) == [
+        "normalize: '<unset>' there, True here"
+    ]

@@ -264,10 +264,14 @@ def differences(old: Mapping[str, Any], new: Mapping[str, Any], prefix: str = ""
     """``key: old there, new here`` for every key whose value differs, nested keys dotted.
 
     What identifies a run comes first (:data:`IDENTITY_KEYS`), then shallow keys before nested
-    ones: a message that shows only the first few names the difference that matters most.
+    ones: a message that shows only the first few names the difference that matters most. A key
+    one side lacks and the other has at ``None`` is no difference: a key added to the schema
+    since the run started, left at its null default, does not stop it from resuming.
     """
     found = []
     for key in sorted(set(old) | set(new), key=str):
+        if (key not in old and new[key] is None) or (key not in new and old[key] is None):
+            continue
         a, b = old.get(key, "<unset>"), new.get(key, "<unset>")
         if isinstance(a, Mapping) and isinstance(b, Mapping):
             found += differences(a, b, f"{prefix}{key}.")

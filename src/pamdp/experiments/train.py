@@ -249,8 +249,8 @@ def _train_run(
 ) -> RunOutcome:
     config = fingerprint(cfg)
     meta = read_checkpoint_meta(files)
-    if meta is not None and meta["config"] != config:
-        changes = differences(meta["config"], config)
+    changes = differences(meta["config"], config) if meta is not None else []
+    if changes:
         raise RunDirConflict(
             f"{files.root} holds a run of another configuration ({'; '.join(changes[:3])}); "
             "choose another output directory (hydra.run.dir=... or name=...) or delete it."

@@ -10,6 +10,15 @@ parameter view appends to ``s`` is passed through unnormalised: its statistics w
 discrete agent's action frequencies, and an action it rarely takes would be scaled by up to
 ``1 / sqrt(epsilon)`` (then clipped) instead of being a 1.
 
+Example::
+
+    >>> import pamdp
+    >>> agent = pamdp.HybridPolicy("PamdpBandit-v0", "ppo", "sac", normalize=True, seed=0)
+    >>> agent.learn(2_000)                                               # doctest: +SKIP
+    >>> agent.statistics["continuous"].obs.mean.shape   # the state's 3 features, not the one-hot
+    (3,)
+    >>> agent.save("agent.zip")          # the statistics go with it  # doctest: +SKIP
+
 Reference: Stable-Baselines3's ``VecNormalize`` (the running statistics and the reward scaling
 by the standard deviation of the discounted return), after OpenAI Baselines.
 """
