@@ -391,7 +391,7 @@ class HybridPolicy(PamdpAgent):
         """Make ``role``'s model resume from the live environments' current state."""
         model, view = self.models[role], self.views[role]
         obs = view.current_obs()
-        model._last_obs = self._observation_for(role, obs)
+        model._last_obs = self._observation_for(role, obs.copy())
         model._last_original_obs = obs.copy()
         model._last_episode_starts = self.live.episode_starts.copy()
         normalizer = model.get_vec_normalize_env()
