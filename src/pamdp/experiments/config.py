@@ -66,6 +66,7 @@ class TrainConfig:
     partner_exploration: str | None = None
     partner_epsilon: Any = None
     reward_scale: float | None = None
+    normalize: Any = None
     n_envs: int | None = None
     eval_freq: int = MISSING
     n_eval_episodes: int = MISSING
@@ -91,7 +92,7 @@ def sb3_kwargs(node: Any) -> dict[str, Any]:
 DEFAULT_TIMESTEPS = 100_000
 #: The :class:`pamdp.HybridPolicy` options a preset may set (each a top-level key here).
 PRESET_OPTIONS = (
-    "cycle_steps", "partner_exploration", "partner_epsilon", "reward_scale", "n_envs"
+    "cycle_steps", "partner_exploration", "partner_epsilon", "reward_scale", "normalize", "n_envs"
 )
 
 
@@ -101,7 +102,7 @@ def apply_preset(cfg: DictConfig) -> DictConfig:
     What the command line or the YAML sets explicitly wins: the preset only fills
     ``discrete.kwargs`` and ``continuous.kwargs`` (merged key by key under the given ones),
     the pairing keys left ``null`` (``cycle_steps``, ``partner_exploration``,
-    ``partner_epsilon``, ``reward_scale``, ``n_envs``), ``env.wrapper`` and
+    ``partner_epsilon``, ``reward_scale``, ``normalize``, ``n_envs``), ``env.wrapper`` and
     ``total_timesteps``. Methods other than the hybrid pair have no presets; for them only the
     defaults of the budget and ``n_envs`` apply.
 
@@ -181,6 +182,16 @@ def check_config(cfg: DictConfig) -> None:
             "cycle_steps must be null, a positive integer or a pair [discrete, continuous] of "
             f"positive integers, got {OmegaConf.to_container(steps) if pair else steps!r}."
         )
+    if cfg.normalize is not None:
+        from pamdp.hybrid.normalization import Normalization  # imports SB3: only when needed
+
+        normalize = cfg.normalize
+        try:
+            Normalization.parse(
+                OmegaConf.to_container(normalize) if OmegaConf.is_config(normalize) else normalize
+            )
+        except ValueError as e:
+            raise ConfigError(str(e)) from None
     get_method(cfg.algo.name)
 
 
@@ -256,10 +267,14 @@ def differences(old: Mapping[str, Any], new: Mapping[str, Any], prefix: str = ""
     """``key: old there, new here`` for every key whose value differs, nested keys dotted.
 
     What identifies a run comes first (:data:`IDENTITY_KEYS`), then shallow keys before nested
-    ones: a message that shows only the first few names the difference that matters most.
+    ones: a message that shows only the first few names the difference that matters most. A key
+    one side lacks and the other has at ``None`` is no difference: a key added to the schema
+    since the run started, left at its null default, does not stop it from resuming.
     """
     found = []
     for key in sorted(set(old) | set(new), key=str):
+        if (key not in old and new[key] is None) or (key not in new and old[key] is None):
+            continue
         a, b = old.get(key, "<unset>"), new.get(key, "<unset>")
         if isinstance(a, Mapping) and isinstance(b, Mapping):
             found += differences(a, b, f"{prefix}{key}.")
