@@ -13,6 +13,8 @@ inside the agent and configured by the hyperparameters (see
   Action Space", ICLR (with inverting gradients).
 - :class:`QPAMDP`: Masson, Ranchod & Konidaris (2016), "Reinforcement Learning with
   Parameterized Actions", AAAI.
+- :class:`HPPO`: Fan, Su, Zhang & Yu (2019), "Hybrid Actor-Critic Reinforcement Learning in
+  Parameterized Action Space", IJCAI (on Stable-Baselines3's PPO).
 
 Example::
 
@@ -42,6 +44,7 @@ from typing import Any
 
 from pamdp.base import EnvSpec, make_env
 from pamdp.baselines.common import BaselineAgent, OffPolicyAgent
+from pamdp.baselines.hppo import HPPO, HPPOConfig
 from pamdp.baselines.hyperparams import (
     GOAL_PARAMETER_BIAS,
     GOAL_PARAMETER_WEIGHTS,
@@ -59,6 +62,7 @@ BASELINES: dict[str, type[BaselineAgent]] = {
     "mpdqn": MPDQN,
     "paddpg": PADDPG,
     "qpamdp": QPAMDP,
+    "hppo": HPPO,
 }
 
 #: The reference's training budget (episodes) and evaluation episodes, per environment.
@@ -140,6 +144,7 @@ __all__ = [
     "BASELINES",
     "GOAL_PARAMETER_BIAS",
     "GOAL_PARAMETER_WEIGHTS",
+    "HPPO",
     "MPDQN",
     "PADDPG",
     "PDQN",
@@ -148,6 +153,7 @@ __all__ = [
     "QPAMDP",
     "BaselineAgent",
     "FourierBasis",
+    "HPPOConfig",
     "OffPolicyAgent",
     "PADDPGConfig",
     "PDQNConfig",

@@ -189,6 +189,45 @@ SARL: Table = {
     },
 }
 
+# --- H-PPO ----------------------------------------------------------------------------------
+#: DI-engine's H-PPO configuration for gym-hybrid (opendilab/DI-engine,
+#: dizoo/gym_hybrid/config/gym_hybrid_hppo_config.py; its env_id comment names both Moving-v0
+#: and Sliding-v0; stop_value 1.8): learning_rate 3e-4, n_sample 3200 per collection (8 envs;
+#: here one env, n_steps 3200), batch_size 320, epoch_per_collect 10, clip_ratio 0.2,
+#: entropy_weight 0.03, value_weight 0.5, discount 0.99, gae_lambda 0.95, adv_norm, a shared
+#: encoder [256, 128, 64, 64] then 64-unit actor and critic heads (DI-engine's default head
+#: width, ReLU), sigma_type 'fixed' at 0.3, bound_type 'tanh', raw observations (no scaling),
+#: act_scale (parameters in [-1, 1]). Not carried over: value_norm and recompute_adv (SB3's
+#: PPO has neither) and DI-engine's separate hidden layer per actor head.
+_HPPO_DI_ENGINE_GYM_HYBRID: dict[str, Any] = {
+    "learning_rate": 3e-4,
+    "n_steps": 3200,
+    "batch_size": 320,
+    "n_epochs": 10,
+    "clip_range": 0.2,
+    "ent_coef": 0.03,
+    "vf_coef": 0.5,
+    "gamma": 0.99,
+    "gae_lambda": 0.95,
+    "normalize_advantage": True,
+    "shared_layers": (256, 128, 64, 64),
+    "policy_layers": (64,),
+    "value_layers": (64,),
+    "activation": "relu",
+    "log_std_init": float(np.log(0.3)),
+    "learn_std": False,
+    "scale_state": False,
+}
+#: H-PPO: SB3's PPO defaults (the configuration's defaults) where nothing is published; Goal
+#: gets the wrapper stack every deep baseline has there (features, reward / 50, cap 150).
+HPPO_TABLE: dict[str, dict[str, Any]] = {
+    "default": {},
+    "Moving-v0": _HPPO_DI_ENGINE_GYM_HYBRID,
+    "Sliding-v0": _HPPO_DI_ENGINE_GYM_HYBRID,
+    "Goal-v0": {"domain_features": True, "reward_scale": 1.0 / 50.0, "max_episode_steps": 150},
+}
+REFERENCE["hppo"] = HPPO_TABLE
+
 #: The pieces that ``domain_specific=False`` removes, per baseline.
 VANILLA: dict[str, dict[str, Any]] = {
     "pdqn": {
@@ -203,6 +242,7 @@ VANILLA: dict[str, dict[str, Any]] = {
     },
 }
 VANILLA["mpdqn"] = VANILLA["paddpg"] = VANILLA["pdqn"]
+VANILLA["hppo"] = {"domain_features": False}
 
 #: The hyperparameter sets ``published_hyperparameters(preset=...)`` knows, each applied over
 #: the ones before it.
