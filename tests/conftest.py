@@ -50,12 +50,15 @@ SMALL_QPAMDP = {
 
 
 def small_baseline(algo: str, seed: int = 0, **overrides: Any) -> Any:
-    """A baseline on the bandit with small networks (Q-PAMDP: short alternations), for
-    mechanics tests."""
+    """A baseline on the bandit with small networks (Q-PAMDP: short alternations; H-PPO: short
+    rollouts), for mechanics tests."""
     from pamdp.baselines import BASELINES, QPAMDP
 
     if algo == "qpamdp":
         return QPAMDP(BANDIT, seed=seed, **{**SMALL_QPAMDP, **overrides})
+    if algo == "hppo":  # SB3's PPO: short rollouts instead of a replay buffer
+        small_ppo = {"policy_layers": (16,), "value_layers": (16,), "n_steps": 32, "batch_size": 16}
+        return BASELINES[algo](BANDIT, seed=seed, **{**small_ppo, **overrides})
     small = {"hidden_layers": (16,), "batch_size": 16, "learning_starts": 16}
     return BASELINES[algo](BANDIT, seed=seed, **{**small, **overrides})
 

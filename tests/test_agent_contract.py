@@ -1,5 +1,5 @@
 """The contract every pamdp agent keeps (:class:`pamdp.base.PamdpAgent`), checked on two hybrid
-pairs and the four baselines: save/load, damaged checkpoints, bad observations, non-finite
+pairs and the baselines: save/load, damaged checkpoints, bad observations, non-finite
 models, same seed same run, and the evaluation log."""
 
 from __future__ import annotations
@@ -37,6 +37,13 @@ def _nan_baseline(agent: Any) -> None:
     net = agent.actor if hasattr(agent, "actor") else agent.parameter_net
     with torch.no_grad():
         for p in net.parameters():
+            p.fill_(float("nan"))
+
+
+def _nan_sb3_policy(agent: Any) -> None:
+    """A baseline built on an SB3 model (H-PPO): every weight of its policy NaN."""
+    with torch.no_grad():
+        for p in agent.model.policy.parameters():
             p.fill_(float("nan"))
 
 
@@ -84,6 +91,7 @@ KINDS = {
         )
         for algo in ("pdqn", "mpdqn", "paddpg", "qpamdp")
     },
+    "hppo": AgentKind(lambda seed: small_baseline("hppo", seed), _nan_sb3_policy),
 }
 
 
@@ -126,7 +134,7 @@ def test_save_load_round_trip_gives_identical_predictions(kind: AgentKind, tmp_p
 
 
 def test_any_baseline_checkpoint_loads_through_load_baseline(tmp_path: Path):
-    for algo in ("pdqn", "mpdqn", "paddpg", "qpamdp"):
+    for algo in ("pdqn", "mpdqn", "paddpg", "qpamdp", "hppo"):
         agent = small_baseline(algo)
         agent.save(tmp_path / algo)
         loaded = load_baseline(str(tmp_path / f"{algo}.zip"), BANDIT)

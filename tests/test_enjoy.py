@@ -96,3 +96,15 @@ def test_recording_a_platform_run_writes_a_gif(
     assert f"Recorded {len(frames)} frames to {gif}" in out
     assert len(frames) >= 2 and frames.shape[-1] in (3, 4)
     assert np.ptp(frames) > 0
+
+
+def test_enjoy_replays_a_baseline_run(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    """A baseline's run (here H-PPO, an SB3 PPO inside) is restored from its checkpoint."""
+    run_dir = trained_run(
+        tmp_path, "algo=hppo", "env=bandit", "total_timesteps=200", "+algo.kwargs.n_steps=100",
+        "+algo.kwargs.batch_size=50",
+    )
+    assert enjoy.main([str(run_dir), "--model", "final", "--episodes", "2"]) == 0
+    out = capsys.readouterr().out
+    assert out.startswith("PamdpBandit-v0, final_model.zip, 2 episodes:")
+    assert out.count("  episode ") == 2

@@ -177,8 +177,11 @@ def test_published_and_vanilla_settings():
 # --- learning -------------------------------------------------------------------------------
 def test_learns_the_bandit_well_beyond_a_random_policy():
     """Random play earns about 0.67 a bandit episode, always passing 0.75, the optimum 2.25."""
-    agent = HPPO(BANDIT, seed=0, n_steps=256, batch_size=64, learning_rate=1e-3)
-    agent.learn(total_timesteps=3072)
+    agent = HPPO(
+        BANDIT, seed=0, n_steps=192, batch_size=64, learning_rate=3e-3,
+        policy_layers=(32,), value_layers=(32,),
+    )
+    agent.learn(total_timesteps=1536)  # 8 updates, about 4 s of CPU
     mean, _ = agent.evaluate(BANDIT, n_episodes=200, seed=1)
     assert mean > 1.4, f"H-PPO reached only {mean:.3f} on the bandit"
     assert pamdp.baselines.BASELINES["hppo"] is HPPO

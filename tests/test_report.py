@@ -89,7 +89,7 @@ def _make_specs() -> dict[str, list[dict]]:
     specs["a"].append(
         _run_spec("paddpg", "Platform-v0", None, None, 0, [98.0] * 3, None, 0, "running")
     )
-    # Sweep B: Goal-v0 with success rates, DQN-SAC x 8 seeds, PA-DDPG x 4 seeds.
+    # Sweep B: Goal-v0 with success rates, DQN-SAC x 8 seeds, PA-DDPG x 4, H-PPO x 2.
     for seed in range(8):
         rets = _curve(rng, N_EVALS, -20.0, 45.0, 2)
         succ = _values(rng, N_EVALS, 0.0, 1.0, 2)
@@ -98,6 +98,10 @@ def _make_specs() -> dict[str, list[dict]]:
         rets = _curve(rng, N_EVALS, -15.0, 35.0, 2)
         succ = _values(rng, N_EVALS, 0.0, 1.0, 2)
         specs["b"].append(_run_spec("paddpg", "Goal-v0", None, None, seed, rets, succ, 2 * seed))
+    for seed in range(2):  # H-PPO, the baseline on SB3's PPO, is reported like the others
+        rets = _curve(rng, N_EVALS, -18.0, 30.0, 2)
+        succ = _values(rng, N_EVALS, 0.0, 1.0, 2)
+        specs["b"].append(_run_spec("hppo", "Goal-v0", None, None, seed, rets, succ, 5 * seed))
     return specs
 
 
@@ -249,6 +253,7 @@ LABELS = {
     "mpdqn": "MP-DQN",
     "qpamdp": "Q-PAMDP",
     "paddpg": "PA-DDPG",
+    "hppo": "H-PPO",
 }
 
 
@@ -311,7 +316,7 @@ def test_load_runs_per_run_values(sweep: dict) -> None:
         data = report.load_sweep([sweep["a"], sweep["b"]])
     runs = data.runs
     finished = [s for s in sweep["specs"]["a"] + sweep["specs"]["b"] if s["status"] == "finished"]
-    assert len(runs) == len(finished) == 16 + 4 + 1 + 2 + 8 + 4
+    assert len(runs) == len(finished) == 16 + 4 + 1 + 2 + 8 + 4 + 2
     assert len(data.skipped) == 2
     for spec in finished:
         sel = runs[
@@ -387,6 +392,8 @@ def test_mean_std_tables_by_hand(sweep: dict, env: str, metric: str, column: str
         assert header[1:] == ["SAC", "TD3"]
         assert [r[0] for r in baselines[1:]] == ["P-DQN", "MP-DQN", "Q-PAMDP"]
         assert base_cells["MP-DQN"].endswith("(n=1)")
+    else:
+        assert [r[0] for r in baselines[1:]] == ["PA-DDPG", "H-PPO"]
     # The same cells are in report.md (stdout).
     for cell in [*cells.values(), *base_cells.values()]:
         assert f"| {cell} |" in sweep["stdout"]
@@ -601,6 +608,7 @@ def test_top_k_selection(sweep: dict) -> None:
 def test_display_names() -> None:
     assert methods.method_display("hybrid", "qrdqn", "crossq") == "QR-DQN–CrossQ"
     assert methods.method_display("paddpg") == "PA-DDPG"
+    assert methods.method_display("hppo") == "H-PPO"
     assert methods.method_display("hybrid", "foo", "tqc") == "FOO–TQC"
     assert methods.display_name("mpdqn") == "MP-DQN"
     assert report.env_slug("ALE/Pong v5") == "ale-pong-v5"

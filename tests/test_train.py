@@ -445,11 +445,13 @@ def test_every_agent_yaml_names_an_algorithm_of_its_role() -> None:
             assert agent.kwargs == {}, "the shipped configurations are SB3's defaults"
 
 
-@pytest.mark.parametrize("algo", ["pdqn", "mpdqn", "paddpg", "qpamdp"])
+@pytest.mark.parametrize("algo", ["pdqn", "mpdqn", "paddpg", "qpamdp", "hppo"])
 def test_baselines_run_through_the_same_runner(algo, tmp_path):
     run_dir = tmp_path / "run"
     args = [f"algo={algo}", "env=bandit", "total_timesteps=300", "eval_freq=150",
             "n_eval_episodes=3", f"hydra.run.dir={run_dir}"]
+    if algo == "hppo":  # whole rollouts of SB3's PPO within the small budget
+        args += ["+algo.kwargs.n_steps=100", "+algo.kwargs.batch_size=50"]
     result = pamdp_train(*args, cwd=tmp_path)
     assert result.returncode == 0, result.stderr
     summary = json.loads((run_dir / "summary.json").read_text())
