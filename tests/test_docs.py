@@ -14,6 +14,7 @@ MODULES = [
     "pamdp.envs.moving",
     "pamdp.wrappers.adapters",
     "pamdp.wrappers.decomposed",
+    "pamdp.wrappers.flat_action",
     "pamdp.hybrid.views",
     "pamdp.hybrid.policy",
     "pamdp.presets",

@@ -86,14 +86,16 @@ def published_hyperparameters(
     arguments for the baseline class (every configuration field): the configuration's defaults
     updated by the blocks of :mod:`pamdp.baselines.hyperparams`.
 
-    :param algo: ``"pdqn"``, ``"mpdqn"``, ``"paddpg"`` or ``"qpamdp"``.
+    :param algo: ``"pdqn"``, ``"mpdqn"``, ``"paddpg"``, ``"qpamdp"`` or ``"hppo"`` (whose
+        published settings are DI-engine's, on Moving-v0 and Sliding-v0).
     :param env_id: ``"Platform-v0"`` or ``"Goal-v0"``; any other id gets the configuration
         defaults (the Platform settings without domain-specific pieces).
     :param domain_specific: ``False`` gives the "vanilla" variant: no Goal keeper features
         (``domain_features=False``) and no hand-made initial parameters
         (``initial_parameter_weights=None``, ``initial_parameter_bias=None``; for Q-PAMDP also
-        ``parameter_features=None``, i.e. all state variables). Everything else, including the
-        bounds-derived state and parameter scaling and Goal's reward scale 1/50, is kept.
+        ``parameter_features=None``, i.e. all state variables; H-PPO has only the features to
+        lose). Everything else, including the bounds-derived state and parameter scaling and
+        Goal's reward scale 1/50, is kept.
     :param preset: ``"reference"`` (cycraig/MP-DQN's run scripts, the default) or ``"sarl"``
         (ttollet/SARL's re-runs of P-DQN and Q-PAMDP, on top of the reference settings: plain
         P-DQN without the prior, γ = 0.95, ...; scaled Q-PAMDP with short alternations).
