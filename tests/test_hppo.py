@@ -109,6 +109,8 @@ def test_learn_uses_exactly_the_budget_and_counts_episodes():
     assert agent.num_timesteps == agent.model.num_timesteps == 100
     assert agent.model._n_updates == 10, "one update (SB3's n_epochs) of the one whole rollout"
     assert agent.num_episodes == 33 and agent.episode_lengths == [3] * 33
+    # PPO goes on from where the environment is: step 1 of episode 34 (the bandit shows t / 3)
+    assert agent.model._last_obs[0, 2] == pytest.approx(1 / 3)
     agent.learn(total_episodes=2)
     assert agent.num_episodes == 35
 

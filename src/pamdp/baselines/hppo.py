@@ -379,6 +379,7 @@ class HPPO(BaselineAgent):
         return FlatHybridAction(env)
 
     def learn(self, total_timesteps: int | None = None, **kwargs: Any) -> HPPO:
+        """:meth:`BaselineAgent.learn`; the step budget also sets PPO's schedule horizon."""
         self._step_budget = total_timesteps
         return super().learn(total_timesteps, **kwargs)
 
