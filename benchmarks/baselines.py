@@ -19,6 +19,11 @@ steps per wall-clock second and per CPU second; the latter is the fairer number 
 machine). Every finished run is appended to ``--out`` as one JSON line, so an interrupted
 benchmark keeps its results, and runs already in ``--out`` are skipped.
 
+H-PPO's floor on Moving (the return over 5 seeds, DI-engine's settings)::
+
+    python benchmarks/baselines.py --algos hppo --envs Moving-v0 --timesteps 1024000 --seeds 5 \
+        --eval-freq 32000 --eval-episodes 100 --jobs 2 --out runs/hppo_moving.jsonl
+
 Published numbers (mean evaluation return on Platform, P(goal) on Goal): MP-DQN 0.987 / 0.789
 (Bester et al. 2019); re-runs in the seed paper (mean best return): P-DQN 0.97 / 22.75, Q-PAMDP
 0.76 / -6.72.
@@ -47,6 +52,7 @@ PUBLISHED = {
     ("pdqn", "Goal-v0"): "22.75 (seed paper, best)",
     ("qpamdp", "Platform-v0"): "0.76 (seed paper, best)",
     ("qpamdp", "Goal-v0"): "-6.72 (seed paper, best)",
+    ("hppo", "Moving-v0"): "stops at 1.8 (DI-engine's H-PPO configuration)",
 }
 
 
