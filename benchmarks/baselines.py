@@ -21,7 +21,7 @@ benchmark keeps its results, and runs already in ``--out`` are skipped.
 
 H-PPO's floor on Moving (the return over 5 seeds, DI-engine's settings)::
 
-    python benchmarks/baselines.py --algos hppo --envs Moving-v0 --timesteps 1024000 --seeds 5 \
+    python benchmarks/baselines.py --algos hppo --envs Moving-v0 --timesteps 1024000 --seeds 5 \\
         --eval-freq 32000 --eval-episodes 100 --jobs 2 --out runs/hppo_moving.jsonl
 
 Published numbers (mean evaluation return on Platform, P(goal) on Goal): MP-DQN 0.987 / 0.789
