@@ -17,7 +17,7 @@ from gymnasium import spaces
 from stable_baselines3.common.running_mean_std import RunningMeanStd
 
 import pamdp
-from conftest import BANDIT, FAST, pamdp_cli
+from helpers import BANDIT, FAST, pamdp_cli
 from pamdp.hybrid.normalization import Normalization
 from pamdp.hybrid.views import with_action
 
