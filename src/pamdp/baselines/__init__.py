@@ -42,6 +42,7 @@ from typing import Any
 
 from pamdp.base import EnvSpec, make_env
 from pamdp.baselines.common import BaselineAgent, OffPolicyAgent
+from pamdp.baselines.hsac import HybridSAC, HybridSACConfig
 from pamdp.baselines.hyperparams import (
     GOAL_PARAMETER_BIAS,
     GOAL_PARAMETER_WEIGHTS,
@@ -59,6 +60,7 @@ BASELINES: dict[str, type[BaselineAgent]] = {
     "mpdqn": MPDQN,
     "paddpg": PADDPG,
     "qpamdp": QPAMDP,
+    "hsac": HybridSAC,
 }
 
 #: The reference's training budget (episodes) and evaluation episodes, per environment.
@@ -148,6 +150,8 @@ __all__ = [
     "QPAMDP",
     "BaselineAgent",
     "FourierBasis",
+    "HybridSAC",
+    "HybridSACConfig",
     "OffPolicyAgent",
     "PADDPGConfig",
     "PDQNConfig",

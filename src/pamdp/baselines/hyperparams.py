@@ -123,6 +123,25 @@ REFERENCE: Table = {
             "max_episode_steps": 150,
         },
     },
+    # nisheeth-golakiya/hybrid-sac (hybrid_sac_platform.py, hybrid_sac_goal.py and the README's
+    # training commands), the public reimplementation of Delalleau et al. (2019); the
+    # HybridSACConfig defaults are its Platform settings (learning_starts 1000 as in the
+    # README's Platform command). The paper gives no per-domain hyperparameters.
+    "hsac": {
+        "Platform-v0": {},
+        "Goal-v0": {
+            "gamma": 0.95,
+            "replay_capacity": 20_000,
+            "learning_starts": 257,
+            "hidden_layers": (256,),
+            "log_std_min": -5.0,
+            "target_entropy_discrete": 0.1498,
+            "target_entropy_continuous": -0.99,
+            "domain_features": True,
+            "reward_scale": 1.0 / 50.0,
+            "max_episode_steps": 150,
+        },
+    },
 }
 
 #: ttollet/SARL's re-run settings, over :data:`REFERENCE`.
@@ -201,6 +220,7 @@ VANILLA: dict[str, dict[str, Any]] = {
         "initial_parameter_weights": None,
         "parameter_features": None,
     },
+    "hsac": {"domain_features": False},
 }
 VANILLA["mpdqn"] = VANILLA["paddpg"] = VANILLA["pdqn"]
 

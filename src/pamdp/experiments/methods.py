@@ -66,6 +66,7 @@ METHODS: dict[str, Method] = {
         Method("mpdqn", "MP-DQN", "baseline"),
         Method("qpamdp", "Q-PAMDP", "baseline"),
         Method("paddpg", "PA-DDPG", "baseline"),
+        Method("hsac", "Hybrid SAC", "baseline"),
     )
 }
 HYBRID = "hybrid"
