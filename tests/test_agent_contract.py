@@ -82,7 +82,7 @@ KINDS = {
         algo: AgentKind(
             lambda seed, algo=algo: small_baseline(algo, seed), _nan_baseline, algo != "qpamdp"
         )
-        for algo in ("pdqn", "mpdqn", "paddpg", "qpamdp")
+        for algo in ("pdqn", "mpdqn", "paddpg", "qpamdp", "hsac")
     },
 }
 
@@ -126,7 +126,7 @@ def test_save_load_round_trip_gives_identical_predictions(kind: AgentKind, tmp_p
 
 
 def test_any_baseline_checkpoint_loads_through_load_baseline(tmp_path: Path):
-    for algo in ("pdqn", "mpdqn", "paddpg", "qpamdp"):
+    for algo in ("pdqn", "mpdqn", "paddpg", "qpamdp", "hsac"):
         agent = small_baseline(algo)
         agent.save(tmp_path / algo)
         loaded = load_baseline(str(tmp_path / f"{algo}.zip"), BANDIT)

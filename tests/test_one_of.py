@@ -167,7 +167,7 @@ def test_hybrid_policy_trains_on_a_one_of_env(how: str) -> None:
     assert evaluation.returns.shape == (3,) and np.isfinite(evaluation.returns).all()
 
 
-@pytest.mark.parametrize("algo", ["pdqn", "mpdqn", "paddpg", "qpamdp"])
+@pytest.mark.parametrize("algo", ["pdqn", "mpdqn", "paddpg", "qpamdp", "hsac"])
 def test_the_baselines_train_on_a_one_of_env(algo: str) -> None:
     env_id = one_of_id("PamdpBandit-v0")
     agent = make_baseline(algo, env_id, seed=0)

@@ -98,6 +98,10 @@ def _make_specs() -> dict[str, list[dict]]:
         rets = _curve(rng, N_EVALS, -15.0, 35.0, 2)
         succ = _values(rng, N_EVALS, 0.0, 1.0, 2)
         specs["b"].append(_run_spec("paddpg", "Goal-v0", None, None, seed, rets, succ, 2 * seed))
+    for seed in range(2):
+        rets = _curve(rng, N_EVALS, -10.0, 40.0, 2)
+        succ = _values(rng, N_EVALS, 0.0, 1.0, 2)
+        specs["b"].append(_run_spec("hsac", "Goal-v0", None, None, seed, rets, succ, 5 * seed))
     return specs
 
 
@@ -249,6 +253,7 @@ LABELS = {
     "mpdqn": "MP-DQN",
     "qpamdp": "Q-PAMDP",
     "paddpg": "PA-DDPG",
+    "hsac": "Hybrid SAC",
 }
 
 
@@ -311,7 +316,7 @@ def test_load_runs_per_run_values(sweep: dict) -> None:
         data = report.load_sweep([sweep["a"], sweep["b"]])
     runs = data.runs
     finished = [s for s in sweep["specs"]["a"] + sweep["specs"]["b"] if s["status"] == "finished"]
-    assert len(runs) == len(finished) == 16 + 4 + 1 + 2 + 8 + 4
+    assert len(runs) == len(finished) == 16 + 4 + 1 + 2 + 8 + 4 + 2
     assert len(data.skipped) == 2
     for spec in finished:
         sel = runs[
@@ -603,6 +608,7 @@ def test_display_names() -> None:
     assert methods.method_display("paddpg") == "PA-DDPG"
     assert methods.method_display("hybrid", "foo", "tqc") == "FOO–TQC"
     assert methods.display_name("mpdqn") == "MP-DQN"
+    assert methods.method_display("hsac") == "Hybrid SAC"
     assert report.env_slug("ALE/Pong v5") == "ale-pong-v5"
 
 

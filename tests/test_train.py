@@ -445,7 +445,7 @@ def test_every_agent_yaml_names_an_algorithm_of_its_role() -> None:
             assert agent.kwargs == {}, "the shipped configurations are SB3's defaults"
 
 
-@pytest.mark.parametrize("algo", ["pdqn", "mpdqn", "paddpg", "qpamdp"])
+@pytest.mark.parametrize("algo", ["pdqn", "mpdqn", "paddpg", "qpamdp", "hsac"])
 def test_baselines_run_through_the_same_runner(algo, tmp_path):
     run_dir = tmp_path / "run"
     args = [f"algo={algo}", "env=bandit", "total_timesteps=300", "eval_freq=150",
