@@ -78,6 +78,18 @@ def test_mp4_without_ffmpeg_suggests_a_gif(
     assert "needs imageio-ffmpeg" in err and str(out.with_suffix(".gif")) in err
 
 
+def test_a_baseline_run_replays_the_same_episodes(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    run_dir = trained_run(tmp_path, "algo=hsac", "env=bandit", "total_timesteps=200")
+    outputs = []
+    for _ in range(2):
+        assert enjoy.main([str(run_dir), "--model", "final", "--episodes", "2"]) == 0
+        outputs.append(capsys.readouterr().out)
+    assert outputs[0] == outputs[1]
+    assert outputs[0].startswith("PamdpBandit-v0, final_model.zip, 2 episodes:")
+
+
 def test_a_directory_that_is_not_a_run(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     assert enjoy.main([str(tmp_path)]) == 1
     assert "is not a pamdp train run directory" in capsys.readouterr().err
