@@ -4,7 +4,6 @@ learning run on ``PamdpBandit-v0``."""
 
 from __future__ import annotations
 
-import math
 from pathlib import Path
 
 import numpy as np
@@ -199,8 +198,10 @@ def test_published_blocks_and_the_vanilla_variant() -> None:
 
 # --- learning ------------------------------------------------------------------------------
 def test_learns_the_bandit() -> None:
-    agent = HybridSAC(BANDIT, seed=0, learning_starts=128, lr_policy=1e-3)
-    agent.learn(total_timesteps=2000)
+    fast = {"learning_starts": 128, "lr_policy": 1e-3, "batch_size": 64, "hidden_layers": (64,)}
+    cool = {"initial_temperature_discrete": 0.1, "initial_temperature_continuous": 0.1}
+    agent = HybridSAC(BANDIT, seed=0, **fast, **cool)
+    agent.learn(total_timesteps=1000)
     mean, _ = agent.evaluate(BANDIT, 300, seed=123)
     assert mean > 2.0 * RANDOM, f"Hybrid SAC reached {mean:.3f} (random {RANDOM})"
-    assert math.isfinite(mean) and mean <= OPTIMAL
+    assert mean <= OPTIMAL
