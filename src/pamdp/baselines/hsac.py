@@ -258,11 +258,12 @@ class HybridSAC(OffPolicyAgent):
         self.temperatures = Temperatures(
             c.initial_temperature_discrete, c.initial_temperature_continuous
         ).to(self.device)
-        adam = dict(foreach=True)
-        self.actor_optimizer = torch.optim.Adam(self.actor.parameters(), lr=c.lr_policy, **adam)
-        self.critic_optimizer = torch.optim.Adam(self.critic.parameters(), lr=c.lr_q, **adam)
+        self.actor_optimizer = torch.optim.Adam(
+            self.actor.parameters(), lr=c.lr_policy, foreach=True
+        )
+        self.critic_optimizer = torch.optim.Adam(self.critic.parameters(), lr=c.lr_q, foreach=True)
         self.temperature_optimizer = torch.optim.Adam(
-            self.temperatures.parameters(), lr=c.lr_temperature, **adam
+            self.temperatures.parameters(), lr=c.lr_temperature, foreach=True
         )
         self._critic_pairs = trainable_pairs(self.critic_target, self.critic)
         #: (P, K): sums per-dimension log-densities into each action's slice
