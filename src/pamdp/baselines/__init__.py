@@ -13,6 +13,8 @@ inside the agent and configured by the hyperparameters (see
   Action Space", ICLR (with inverting gradients).
 - :class:`QPAMDP`: Masson, Ranchod & Konidaris (2016), "Reinforcement Learning with
   Parameterized Actions", AAAI.
+- :class:`HybridSAC`: Delalleau et al. (2019), "Discrete and Continuous Action Representation
+  for Practical RL in Video Games", arXiv:1912.11077.
 
 Example::
 
