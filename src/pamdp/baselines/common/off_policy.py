@@ -23,6 +23,8 @@ class OffPolicyAgent(BaselineAgent):
     updated after each episode (:func:`epsilon_at`). Exploration: ε-greedy on the discrete
     choice; with OU noise on (the default) the parameters are kept and the chosen action's slice
     of a never-reset OU process is added; with it off, ε-random actions get uniform parameters.
+    Hybrid SAC runs the same loop with its own ``_act`` (a sample of its stochastic policy) and
+    none of the ε or OU exploration.
     """
 
     #: Attributes (networks, optimisers) whose ``state_dict`` a checkpoint holds.
