@@ -89,7 +89,7 @@ KINDS = {
         algo: AgentKind(
             lambda seed, algo=algo: small_baseline(algo, seed), _nan_baseline, algo != "qpamdp"
         )
-        for algo in ("pdqn", "mpdqn", "paddpg", "qpamdp")
+        for algo in ("pdqn", "mpdqn", "paddpg", "qpamdp", "hsac")
     },
     "hppo": AgentKind(lambda seed: small_baseline("hppo", seed), _nan_sb3_policy),
 }
@@ -134,7 +134,7 @@ def test_save_load_round_trip_gives_identical_predictions(kind: AgentKind, tmp_p
 
 
 def test_any_baseline_checkpoint_loads_through_load_baseline(tmp_path: Path):
-    for algo in ("pdqn", "mpdqn", "paddpg", "qpamdp", "hppo"):
+    for algo in ("pdqn", "mpdqn", "paddpg", "qpamdp", "hppo", "hsac"):
         agent = small_baseline(algo)
         agent.save(tmp_path / algo)
         loaded = load_baseline(str(tmp_path / f"{algo}.zip"), BANDIT)

@@ -102,6 +102,10 @@ def _make_specs() -> dict[str, list[dict]]:
         rets = _curve(rng, N_EVALS, -18.0, 30.0, 2)
         succ = _values(rng, N_EVALS, 0.0, 1.0, 2)
         specs["b"].append(_run_spec("hppo", "Goal-v0", None, None, seed, rets, succ, 5 * seed))
+    for seed in range(2):
+        rets = _curve(rng, N_EVALS, -10.0, 40.0, 2)
+        succ = _values(rng, N_EVALS, 0.0, 1.0, 2)
+        specs["b"].append(_run_spec("hsac", "Goal-v0", None, None, seed, rets, succ, 5 * seed))
     return specs
 
 
@@ -254,6 +258,7 @@ LABELS = {
     "qpamdp": "Q-PAMDP",
     "paddpg": "PA-DDPG",
     "hppo": "H-PPO",
+    "hsac": "Hybrid SAC",
 }
 
 
@@ -611,6 +616,7 @@ def test_display_names() -> None:
     assert methods.method_display("hppo") == "H-PPO"
     assert methods.method_display("hybrid", "foo", "tqc") == "FOO–TQC"
     assert methods.display_name("mpdqn") == "MP-DQN"
+    assert methods.method_display("hsac") == "Hybrid SAC"
     assert report.env_slug("ALE/Pong v5") == "ale-pong-v5"
 
 

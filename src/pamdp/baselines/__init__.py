@@ -15,6 +15,8 @@ inside the agent and configured by the hyperparameters (see
   Parameterized Actions", AAAI.
 - :class:`HPPO`: Fan, Su, Zhang & Yu (2019), "Hybrid Actor-Critic Reinforcement Learning in
   Parameterized Action Space", IJCAI (on Stable-Baselines3's PPO).
+- :class:`HybridSAC`: Delalleau et al. (2019), "Discrete and Continuous Action Representation
+  for Practical RL in Video Games", arXiv:1912.11077.
 
 Example::
 
@@ -45,6 +47,7 @@ from typing import Any
 from pamdp.base import EnvSpec, make_env
 from pamdp.baselines.common import BaselineAgent, OffPolicyAgent
 from pamdp.baselines.hppo import HPPO, HPPOConfig
+from pamdp.baselines.hsac import HybridSAC, HybridSACConfig
 from pamdp.baselines.hyperparams import (
     GOAL_PARAMETER_BIAS,
     GOAL_PARAMETER_WEIGHTS,
@@ -63,6 +66,7 @@ BASELINES: dict[str, type[BaselineAgent]] = {
     "paddpg": PADDPG,
     "qpamdp": QPAMDP,
     "hppo": HPPO,
+    "hsac": HybridSAC,
 }
 
 #: The reference's training budget (episodes) and evaluation episodes, per environment.
@@ -156,6 +160,8 @@ __all__ = [
     "BaselineAgent",
     "FourierBasis",
     "HPPOConfig",
+    "HybridSAC",
+    "HybridSACConfig",
     "OffPolicyAgent",
     "PADDPGConfig",
     "PDQNConfig",

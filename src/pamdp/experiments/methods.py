@@ -67,6 +67,7 @@ METHODS: dict[str, Method] = {
         Method("qpamdp", "Q-PAMDP", "baseline"),
         Method("paddpg", "PA-DDPG", "baseline"),
         Method("hppo", "H-PPO", "baseline"),
+        Method("hsac", "Hybrid SAC", "baseline"),
     )
 }
 HYBRID = "hybrid"
