@@ -6,7 +6,7 @@ Usage::
     python benchmarks/baselines.py [--algos pdqn mpdqn paddpg qpamdp] [--envs Platform-v0 Goal-v0]
         [--seeds 3 | --seed-list 1 2 3] [--episodes 20000 | --timesteps N]
         [--eval-episodes 1000] [--eval-freq N] [--vanilla] [--preset reference|sarl] [--jobs 1]
-        [--out runs/baselines_results.jsonl]
+        [--out runs/baselines_results.jsonl] [--json PATH]
 
 Each run builds ``make_baseline(algo, env, seed=seed)`` (the reference hyperparameters of
 ``published_hyperparameters``; ``--vanilla`` drops the Goal features and the hand-made initial
@@ -17,7 +17,9 @@ P(goal) on Goal (the fraction of evaluation returns equal to 50, as in the refer
 periodic evaluation if ``--eval-freq`` is given, the training steps and the speed (training
 steps per wall-clock second and per CPU second; the latter is the fairer number on a shared
 machine). Every finished run is appended to ``--out`` as one JSON line, so an interrupted
-benchmark keeps its results, and runs already in ``--out`` are skipped.
+benchmark keeps its results, and runs already in ``--out`` are skipped. ``--json PATH`` also
+writes one record per algorithm and environment as a results file (``benchmarks/records.py``),
+the format the docs' results page is generated from.
 
 Published numbers (mean evaluation return on Platform, P(goal) on Goal): MP-DQN 0.987 / 0.789
 (Bester et al. 2019); re-runs in the seed paper (mean best return): P-DQN 0.97 / 22.75, Q-PAMDP
@@ -29,6 +31,8 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import shlex
+import sys
 import time
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
@@ -39,6 +43,7 @@ import torch
 
 import pamdp  # noqa: F401  (registers the environments)
 from pamdp.baselines import make_baseline
+from records import write_records
 
 PUBLISHED = {
     ("mpdqn", "Platform-v0"): "0.987 (Bester et al. 2019)",
@@ -71,7 +76,7 @@ def run_one(job: dict[str, Any]) -> dict[str, Any]:
     cpu_seconds = time.process_time() - cpu_start
     result = agent.evaluate_episodes(env_id, job["eval_episodes"], seed=seed + 1_000_000)
     returns = result.returns
-    best = max((e.mean_return for _, e in agent.eval_history), default=math.nan)
+    best = max((e for _, e in agent.eval_history), key=lambda e: e.mean_return, default=None)
     return {
         **job,
         "steps": agent.num_timesteps,
@@ -81,7 +86,9 @@ def run_one(job: dict[str, Any]) -> dict[str, Any]:
         "steps_per_cpu_second": agent.num_timesteps / max(cpu_seconds, 1e-9),
         "mean_return": float(np.mean(returns)),
         "p_goal": float(np.mean(returns == 50.0)) if env_id.startswith("Goal") else math.nan,
-        "best_periodic_return": best,
+        "success_rate": result.success_rate,
+        "best_periodic_return": math.nan if best is None else best.mean_return,
+        "best_periodic_success": math.nan if best is None else best.success_rate,
         "last100_train_return": float(np.mean(agent.episode_returns[-100:])),
     }
 
@@ -119,7 +126,10 @@ def main() -> None:
     parser.add_argument("--preset", default="reference", choices=["reference", "sarl"])
     parser.add_argument("--jobs", type=int, default=1, help="parallel processes")
     parser.add_argument("--out", type=Path, default=Path("runs/baselines_results.jsonl"))
+    parser.add_argument("--json", type=Path, default=None, metavar="PATH",
+                        help="also write the results as a results file (benchmarks/records.py)")
     args = parser.parse_args()
+    start = time.perf_counter()
     if args.episodes is None and args.timesteps is None:
         args.episodes = 20_000
     seeds = args.seed_list if args.seed_list else list(range(args.seeds))
@@ -189,6 +199,29 @@ def main() -> None:
                 f"{np.mean([r.get('steps_per_cpu_second', math.nan) for r in rows]):7.0f}  "
                 f"{PUBLISHED.get((a, e), '')}"
             )
+    if args.json is not None:
+        write_records(args.json, to_records(args, jobs, done, time.perf_counter() - start))
+        print(f"wrote {args.json}")
+
+
+def to_records(args: argparse.Namespace, jobs: list[dict[str, Any]],
+               done: dict[tuple, dict[str, Any]], wall: float) -> list[dict[str, Any]]:
+    """One results record per (algorithm, environment) of this benchmark."""
+    from records import make_record
+
+    budget = {"episodes": args.episodes} if args.episodes else {"steps": args.timesteps}
+    command = shlex.join(["python", "benchmarks/baselines.py", *sys.argv[1:]])
+    records = []
+    for e in args.envs:
+        for a in args.algos:
+            rows = [done[_key(j)] for j in jobs if j["algo"] == a and j["env"] == e]
+            runs = [{"seed": r["seed"], "best_return": r["best_periodic_return"],
+                     "best_success": r.get("best_periodic_success"),
+                     "final_return": r["mean_return"], "final_success": r.get("success_rate"),
+                     "wall_seconds": r["train_seconds"]} for r in rows]
+            method = f"{a}-vanilla" if args.vanilla else a
+            records.append(make_record(method, e, budget, runs, command, wall))
+    return records
 
 
 if __name__ == "__main__":

@@ -6,6 +6,8 @@ periodically with the deterministic policy, then once more for ``--final-episode
 Prints, per run and as mean ± std and IQM over runs, the best periodic evaluation (the paper's
 metric) and the final evaluation, each with its success rate (Platform: reaching the right
 edge; Goal: scoring, P(goal)), the first step with ≥ 90 % success and the wall time.
+``--json PATH`` also writes them as a results file (``benchmarks/records.py``), the format the
+docs' results page is generated from.
 
 Run: ``python benchmarks/learning.py --env Platform-v0 --pair ppo-sac --seeds 5``
 """
@@ -16,8 +18,10 @@ import argparse
 import dataclasses
 import json
 import multiprocessing
+import shlex
 import sys
 import time
+from pathlib import Path
 
 import numpy as np
 
@@ -88,7 +92,10 @@ def main() -> None:
                         help="SB3 keyword arguments of the discrete agent, as JSON")
     parser.add_argument("--continuous-kwargs", type=json.loads, default={},
                         help="SB3 keyword arguments of the continuous agent, as JSON")
+    parser.add_argument("--json", type=Path, default=None, metavar="PATH",
+                        help="also write the runs as a results file (benchmarks/records.py)")
     args = parser.parse_args()
+    start = time.perf_counter()
     from pamdp.presets import load_preset
 
     preset = load_preset(args.env, args.pair, args.preset, path=args.preset_file)
@@ -133,6 +140,17 @@ def main() -> None:
         std = np.std(values, ddof=1) if len(values) > 1 else float("nan")
         print(f"| {name} | {np.mean(values):.3f} ± {std:.3f} | {iqm(values):.3f} |")
     print(f"\nruns with final success ≥ 0.9: {int(np.sum(final_success >= 0.9))} of {len(runs)}")
+    if args.json is not None:
+        from records import make_record, write_records
+
+        rows = [{"seed": run["seed"], "best_return": b, "best_success": bs, "final_return": f,
+                 "final_success": fs, "wall_seconds": run["wall"]}
+                for run, b, bs, f, fs in zip(runs, best, best_success, final, final_success)]
+        command = shlex.join(["python", "benchmarks/learning.py", *sys.argv[1:]])
+        record = make_record(f"hybrid-{args.pair}", args.env, {"steps": steps}, rows, command,
+                             time.perf_counter() - start)
+        write_records(args.json, [record])
+        print(f"wrote {args.json}")
 
 
 if __name__ == "__main__":

@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # One entry point for the README's two commands.
 #   bash scripts/dev.sh main [hydra overrides...]   set up, then train a hybrid pair on Platform
-#   bash scripts/dev.sh test [pytest args...]       set up, then lint and run the test suite
+#   bash scripts/dev.sh test [pytest args...]       set up, lint, build the docs, run the tests
 # Set-up is idempotent: the virtual environment in .venv is reused, and pip runs again only
 # when pyproject.toml changed since the last successful install.
 set -euo pipefail
@@ -35,7 +35,9 @@ case "$cmd" in
         exec "$VENV/bin/pamdp" train "$@"
         ;;
     test)
-        "$VENV/bin/ruff" check src tests benchmarks
+        "$VENV/bin/ruff" check src tests benchmarks docs/hooks
+        # Strict: a broken link, a missing API reference or a bad results record fails.
+        NO_MKDOCS_2_WARNING=1 "$VENV/bin/mkdocs" build --strict --quiet --site-dir site
         exec "$VENV/bin/python" -m pytest "$@"
         ;;
     setup)
