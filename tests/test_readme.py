@@ -22,3 +22,20 @@ def test_readme_example_runs(tmp_path, monkeypatch):
     assert namespace["agent"].num_timesteps == 512  # PPO's first turn is one whole 512-step rollout
     assert (tmp_path / "platform_ppo_sac.zip").exists()
     assert isinstance(action[0], int) and len(action[1]) == 3
+
+
+def test_readme_starts_with_the_two_commands():
+    text = README.read_text()
+    first_block = re.search(r"```bash\n(.*?)```", text, flags=re.S).group(1)
+    commands = [line.split("#")[0].strip() for line in first_block.splitlines()]
+    assert commands == ["bash scripts/dev.sh main", "bash scripts/dev.sh test"]
+    assert text.index("```bash") < text.index("```python")
+
+
+def test_readme_links_point_to_files_in_the_repository():
+    root = README.parent
+    links = re.findall(r"\]\(([^)\s]+)\)", README.read_text())
+    local = [link.split("#")[0] for link in links if "://" not in link]
+    assert local, "the README links to nothing in the repository"
+    missing = [link for link in local if not (root / link).exists()]
+    assert not missing, f"README links to missing files: {missing}"

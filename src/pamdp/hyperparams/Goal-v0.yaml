@@ -13,7 +13,7 @@ default:
     reward_scale: 0.02
 # dqn-sac: the best trial of `pamdp tune` (docs/tune/goal-dqn-sac/, 10 trials of 40,000 steps,
 # P(goal) 0.64 on seed 0), trained for 150,000 steps. Five seeds, final P(goal) over 1,000
-# episodes: 0.806 / 0.78 / 0.78 / 0.79 / 0.61, mean 0.754 (README, Results); better on every
+# episodes: 0.806 / 0.78 / 0.78 / 0.79 / 0.61, mean 0.754 (docs, Results); better on every
 # seed than the hand-set block it replaced (the SAC settings of the public single-file
 # Hybrid-SAC, below for ppo-sac), which ended at 0.714 +- 0.072.
 dqn-sac:

@@ -1,6 +1,6 @@
 # Presets for Moving-v0 (see pamdp.presets). NOT TUNED: no pair solves Moving-v0 yet. The
 # blocks are Platform's PPO-SAC settings (also in the default block, so every pair gets the
-# coordination Platform learns with), which reach 0-4 % success after 30,000 steps (README,
+# coordination Platform learns with), which reach 0-4 % success after 30,000 steps (docs,
 # Results):
 #   python benchmarks/learning.py --env Moving-v0 --pair ppo-sac --seeds 1 --steps 30000
 # A tuned block from `pamdp tune --env Moving-v0 --pair PAIR` belongs here.

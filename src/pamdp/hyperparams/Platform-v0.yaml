@@ -9,7 +9,7 @@ default:
 # Platform's rewards are small (a whole episode returns at most 1), so SAC's entropy
 # coefficient starts at 0.05 instead of 1.0, which would drown them for thousands of steps.
 # ppo-sac: 4 of 5 seeds end at >= 97 % success after 45,000 steps (seed 1 at 0.88, 0 %), and
-# 5 of 5 at >= 95 % after 60,000 (README, Results). 45,000 steps fit in 5 minutes on one core.
+# 5 of 5 at >= 95 % after 60,000 (docs, Results). 45,000 steps fit in 5 minutes on one core.
 ppo-sac:
   n_timesteps: 45000
   discrete:
@@ -23,7 +23,7 @@ ppo-sac:
 # dqn-sac: the best trial of `pamdp tune` (docs/tune/platform-dqn-sac/, 9 trials of 30,000 steps,
 # final mean return; 1.000 and 100 % on seed 0 in the study, which ran on an earlier state of
 # the code). Five seeds with the code it was adopted with: final 0.416 / 0.418 / 0.749 / 0.901
-# / 0.876, success 0-10 %: 0 of 5 succeed (README, Results). A lucky single-seed trial; not a
+# / 0.876, success 0-10 %: 0 of 5 succeed (docs, Results). A lucky single-seed trial; not a
 # good preset yet. The hand-set block it replaced was at 0.912 and 24 % after 60,000 steps.
 dqn-sac:
   n_timesteps: 30000
@@ -59,7 +59,7 @@ dqn-sac:
 # ppo-ppo: the best trial of `pamdp tune` (docs/tune/platform-ppo-ppo/, 16 trials of 60,000 steps,
 # final mean return, seed 0: 0.986 and 95 % over its 20 episodes). Five seeds, final over 100
 # episodes: 0.949 / 0.247 / 0.967 / 0.731 / 0.246, success 81 / 0 / 88 / 0 / 0 %: 0 of 5 reach
-# 90 %, two come close (README, Results). Fast (4 min a run), not reliable.
+# 90 %, two come close (docs, Results). Fast (4 min a run), not reliable.
 ppo-ppo:
   n_timesteps: 60000
   hybrid:

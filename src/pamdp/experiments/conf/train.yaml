@@ -12,7 +12,7 @@ defaults:
   - train_schema
   - env: platform
   - algo: hybrid
-  # The default pair, PPO-SAC, with its tuned preset (how the pairs compare: README, Results).
+  # The default pair, PPO-SAC, with its tuned preset (how the pairs compare: docs, Results).
   - discrete: ppo
   - continuous: sac
   # -m runs jobs in local processes, one per core (hydra.launcher.n_jobs=N for fewer).

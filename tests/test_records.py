@@ -1,0 +1,149 @@
+"""The benchmark results records (benchmarks/records.py) that the docs' results page renders."""
+
+from __future__ import annotations
+
+import copy
+import importlib.util
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+_spec = importlib.util.spec_from_file_location("records", ROOT / "benchmarks" / "records.py")
+records = importlib.util.module_from_spec(_spec)
+_spec.loader.exec_module(records)
+
+
+def _record() -> dict:
+    runs = [
+        {"seed": 0, "best_return": 1.0, "best_success": 1.0, "final_return": 0.9,
+         "final_success": 0.95, "wall_seconds": 60.0},
+        {"seed": 3, "best_return": 0.5, "best_success": 0.0, "final_return": 0.5,
+         "final_success": None, "wall_seconds": None},
+    ]
+    return records.make_record("hybrid-ppo-sac", "Platform-v0", {"steps": 1000}, runs,
+                               "python benchmarks/learning.py --seeds 2", 125.0, title="T")
+
+
+def test_make_record_fills_seeds_date_and_commit():
+    record = _record()
+    assert record["seeds"] == [0, 3]
+    assert record["date"].count("-") == 2
+    head = subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=ROOT,
+                          capture_output=True, text=True).stdout.strip()
+    assert record["commit"] is None or record["commit"].startswith(head)
+
+
+def test_make_record_turns_nan_into_null():
+    runs = [{"seed": 0, "best_return": float("nan"), "final_return": 1.0}]
+    record = records.make_record("pdqn", "Goal-v0", {"episodes": 5}, runs, "cmd", None)
+    assert record["runs"][0]["best_return"] is None
+    assert record["runs"][0]["best_success"] is None
+    assert json.loads(json.dumps(record)) == record
+
+
+@pytest.mark.parametrize(
+    ("change", "named"),
+    [
+        (lambda r: r.pop("commit"), "missing keys ['commit']"),
+        (lambda r: r.update(colour="red"), "unknown keys ['colour']"),
+        (lambda r: r.update(budget={"minutes": 5}), "'budget'"),
+        (lambda r: r.update(budget={"steps": 1.5}), "'budget'"),
+        (lambda r: r.update(seeds=[0, 1]), "'seeds'"),
+        (lambda r: r.update(runs=[]), "'runs'"),
+        (lambda r: r["runs"][1].pop("wall_seconds"), "runs[1]"),
+        (lambda r: r["runs"][0].update(final_return="high"), "runs[0].final_return"),
+        (lambda r: r.update(env=""), "'env'"),
+    ],
+)
+def test_check_record_names_what_is_wrong(change, named):
+    record = copy.deepcopy(_record())
+    change(record)
+    with pytest.raises(ValueError, match="here") as error:
+        records.check_record(record, "here")
+    assert named in str(error.value)
+
+
+def test_load_records_names_the_file(tmp_path):
+    path = tmp_path / "bad.json"
+    path.write_text(json.dumps([_record(), {"method": "x"}]))
+    with pytest.raises(ValueError, match=r"bad.json, record 1: missing keys"):
+        records.load_records(path)
+    path.write_text(json.dumps(_record()))
+    with pytest.raises(ValueError, match="a JSON list of records"):
+        records.load_records(path)
+    path.write_text("{")
+    with pytest.raises(ValueError, match="not JSON"):
+        records.load_records(path)
+
+
+def test_write_then_load_round_trips(tmp_path):
+    path = tmp_path / "sub" / "r.json"
+    records.write_records(path, [_record()])
+    assert records.load_records(path) == [_record()]
+
+
+def test_render_shows_every_seed_mean_std_and_unmeasured_cells():
+    record = _record()
+    record["transcribed"] = "from somewhere"
+    page = records.render([record])
+    assert "| 0 | 1.000 | 1.00 | 0.900 | 0.950 | 1.0 |" in page
+    assert "| 3 | 0.500 | 0.00 | 0.500 | — | — |" in page
+    assert "| mean ± std | 0.750 ± 0.354 | 0.50 ± 0.71 | 0.700 ± 0.283 | 0.950 | |" in page
+    assert "transcribed from somewhere" in page
+    assert "python benchmarks/learning.py --seeds 2" in page
+    assert "2.1 min for the whole command" in page
+    # overview: one row per record, the success count over the runs that measured it
+    assert "| Platform-v0 | hybrid-ppo-sac | 1,000 PAMDP steps | 2 |" in page
+    assert "| 1 of 2 |" in page
+
+
+def test_the_committed_records_are_valid():
+    paths = sorted((ROOT / "docs" / "results").glob("*.json"))
+    assert paths
+    for path in paths:
+        for record in records.load_records(path):
+            assert record["command"]
+
+
+def _run_benchmark(script: str, args: list[str], out: Path) -> dict:
+    env = {**os.environ, "PYTHONPATH": str(ROOT / "src")}
+    subprocess.run([sys.executable, str(ROOT / "benchmarks" / script), *args,
+                    "--json", str(out)], cwd=ROOT, env=env, check=True, capture_output=True,
+                   timeout=300)
+    (record,) = records.load_records(out)
+    return record
+
+
+@pytest.mark.slow
+def test_learning_benchmark_writes_a_record(tmp_path):
+    record = _run_benchmark("learning.py", [
+        "--env", "PamdpBandit-v0", "--pair", "dqn-sac", "--seeds", "1", "--first-seed", "2",
+        "--jobs", "1", "--steps", "300", "--eval-freq", "150", "--eval-episodes", "2",
+        "--final-episodes", "2"], tmp_path / "learning.json")
+    assert (record["method"], record["env"], record["budget"]) == (
+        "hybrid-dqn-sac", "PamdpBandit-v0", {"steps": 300})
+    assert record["seeds"] == [2]
+    (run,) = record["runs"]
+    assert isinstance(run["best_return"], float) and isinstance(run["final_return"], float)
+    assert run["best_success"] is None  # the bandit has no success
+    assert run["wall_seconds"] > 0
+    assert record["command"].startswith("python benchmarks/learning.py --env PamdpBandit-v0")
+
+
+@pytest.mark.slow
+def test_baselines_benchmark_writes_a_record(tmp_path):
+    record = _run_benchmark("baselines.py", [
+        "--algos", "pdqn", "--envs", "PamdpBandit-v0", "--seed-list", "1", "--timesteps", "200",
+        "--eval-episodes", "2", "--eval-freq", "100", "--out", str(tmp_path / "runs.jsonl")],
+        tmp_path / "baselines.json")
+    assert (record["method"], record["env"], record["budget"], record["seeds"]) == (
+        "pdqn", "PamdpBandit-v0", {"steps": 200}, [1])
+    (run,) = record["runs"]
+    row = json.loads((tmp_path / "runs.jsonl").read_text().splitlines()[0])
+    assert run["final_return"] == pytest.approx(row["mean_return"])
+    assert run["best_return"] == pytest.approx(row["best_periodic_return"])
