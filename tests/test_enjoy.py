@@ -7,6 +7,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from omegaconf import OmegaConf
 
 from conftest import pamdp_cli
 from pamdp.experiments import enjoy
@@ -96,3 +97,14 @@ def test_recording_a_platform_run_writes_a_gif(
     assert f"Recorded {len(frames)} frames to {gif}" in out
     assert len(frames) >= 2 and frames.shape[-1] in (3, 4)
     assert np.ptp(frames) > 0
+
+
+def test_the_environment_is_wrapped_as_the_run_was() -> None:
+    wrapper = "pamdp.wrappers.goal_features:scaled_goal_features"
+    cfg = OmegaConf.create({"env": {"id": "Goal-v0", "kwargs": {}, "wrapper": wrapper}})
+    env = enjoy.make_env(cfg, "rgb_array")
+    obs, _ = env.reset(seed=0)
+    assert obs.shape == (17,) and np.all(np.abs(obs) <= 1)  # the scaled features, not the raw 14
+    assert env.render().ndim == 3
+    cfg.env.wrapper = None
+    assert enjoy.make_env(cfg, None).reset(seed=0)[0].shape == (14,)

@@ -17,6 +17,7 @@ from omegaconf import DictConfig, OmegaConf
 from pamdp.experiments.agents import BUILDERS, AgentContext
 from pamdp.experiments.config import ConfigError, get_method
 from pamdp.experiments.rundir import read_json
+from pamdp.save_util import import_object
 
 MODELS = {"best": "best_model.zip", "final": "final_model.zip", "checkpoint": "checkpoint.zip"}
 RECORD_FORMATS = (".gif", ".mp4")
@@ -50,24 +51,27 @@ def model_path(run_dir: Path, model: str) -> Path:
 
 
 def make_env(cfg: DictConfig, render_mode: str | None) -> gym.Env:
-    """One environment of the run, rendering in ``render_mode``.
+    """One environment of the run, in the run's ``env.wrapper`` (the agent was trained on its
+    observations, e.g. Goal's scaled features), rendering in ``render_mode``.
 
     :raises EnjoyError: if the environment does not support ``render_mode``.
     """
     env_id = cfg.env.id
     kwargs = OmegaConf.to_container(cfg.env.kwargs, resolve=True) or {}
-    if render_mode is None:
-        return gym.make(env_id, **kwargs)
-    probe = gym.make(env_id, **kwargs)
-    modes = list(probe.metadata.get("render_modes", []))
-    probe.close()
-    if render_mode not in modes:
-        action = "recorded" if render_mode == "rgb_array" else "shown"
-        raise EnjoyError(
-            f"{env_id} cannot render in {render_mode!r} mode (its render modes: "
-            f"{modes or 'none'}), so it cannot be {action}."
-        )
-    return gym.make(env_id, render_mode=render_mode, **kwargs)
+    if render_mode is not None:
+        probe = gym.make(env_id, **kwargs)
+        modes = list(probe.metadata.get("render_modes", []))
+        probe.close()
+        if render_mode not in modes:
+            action = "recorded" if render_mode == "rgb_array" else "shown"
+            raise EnjoyError(
+                f"{env_id} cannot render in {render_mode!r} mode (its render modes: "
+                f"{modes or 'none'}), so it cannot be {action}."
+            )
+        kwargs = {**kwargs, "render_mode": render_mode}
+    env = gym.make(env_id, **kwargs)
+    wrapper = cfg.env.get("wrapper")
+    return import_object(wrapper)(env) if wrapper else env
 
 
 def check_output(path: Path) -> None:
