@@ -7,6 +7,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from omegaconf import OmegaConf
 
 from helpers import pamdp_cli
 from pamdp.experiments import enjoy
@@ -120,3 +121,14 @@ def test_enjoy_replays_a_baseline_run(tmp_path: Path, capsys: pytest.CaptureFixt
     out = capsys.readouterr().out
     assert out.startswith("PamdpBandit-v0, final_model.zip, 2 episodes:")
     assert out.count("  episode ") == 2
+
+
+def test_the_environment_is_wrapped_as_the_run_was() -> None:
+    wrapper = "pamdp.wrappers.goal_features:scaled_goal_features"
+    cfg = OmegaConf.create({"env": {"id": "Goal-v0", "kwargs": {}, "wrapper": wrapper}})
+    env = enjoy.make_env(cfg, "rgb_array")
+    obs, _ = env.reset(seed=0)
+    assert obs.shape == (17,) and np.all(np.abs(obs) <= 1)  # the scaled features, not the raw 14
+    assert env.render().ndim == 3
+    cfg.env.wrapper = None
+    assert enjoy.make_env(cfg, None).reset(seed=0)[0].shape == (14,)
