@@ -1,0 +1,70 @@
+"""benchmarks/race.py: a tiny race on the bandit, the JSON it writes, and its resumption."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+RACE = ROOT / "benchmarks" / "race.py"
+TINY = ["--envs", "PamdpBandit-v0", "--methods", "hybrid-dqn-sac", "mpdqn", "--seeds", "2",
+        "--first-seed", "3", "--steps", "200", "--eval-freq", "100", "--eval-episodes", "3"]
+
+
+def race(out: Path, *args: str) -> subprocess.CompletedProcess:
+    return subprocess.run(
+        [sys.executable, str(RACE), *TINY, "--out", str(out), *args, "--", "torch_threads=1"],
+        capture_output=True, text=True, timeout=900, check=False,
+    )
+
+
+@pytest.mark.slow
+def test_a_tiny_race_reports_every_method_and_resumes(tmp_path: Path) -> None:
+    result = race(tmp_path)
+    assert result.returncode == 0, result.stdout + result.stderr
+    report = json.loads((tmp_path / "race.json").read_text())
+    assert report["kind"] == "race" and report["command"].startswith("python benchmarks/race.py")
+    runs = {(r["method"], r["seed"]): r for r in report["runs"]}
+    assert set(runs) == {(m, s) for m in ("hybrid-dqn-sac", "mpdqn") for s in (3, 4)}
+    for run in runs.values():
+        assert run["status"] == "finished" and run["steps"] >= 200
+        assert [t for t, _, _ in run["curve"]] == [0, 100, 200]
+        assert (Path(run["run_dir"]) / "summary.json").exists()
+    rows = {row["method"]: row for row in report["summary"]}
+    assert rows["hybrid-dqn-sac"]["final_return_ratio"] == pytest.approx(1.0)
+    mean = sum(runs[("mpdqn", s)]["final_return"] for s in (3, 4)) / 2
+    assert rows["mpdqn"]["final_return"] == pytest.approx(mean)
+    assert rows["mpdqn"]["final_return_ratio"] == pytest.approx(
+        mean / rows["hybrid-dqn-sac"]["final_return"])
+    assert "| PamdpBandit-v0 | hybrid-dqn-sac | 2 |" in result.stdout
+    assert (tmp_path / "race_PamdpBandit-v0.png").stat().st_size > 0
+
+    again = race(tmp_path)  # finished runs are skipped, the same figures come back
+    assert again.returncode == 0, again.stdout + again.stderr
+    assert json.loads((tmp_path / "race.json").read_text())["summary"] == report["summary"]
+
+
+def test_the_queue_alternates_methods_so_that_they_share_the_load() -> None:
+    sys.path.insert(0, str(RACE.parent))
+    try:
+        import race as module
+    finally:
+        sys.path.remove(str(RACE.parent))
+    runs = module.queue(["A-v0", "B-v0"], ["hybrid", "hppo"], range(100, 102))
+    assert [(r.seed, r.env, r.method) for r in runs[:4]] == [
+        (100, "A-v0", "hybrid"), (100, "A-v0", "hppo"), (100, "B-v0", "hybrid"),
+        (100, "B-v0", "hppo")]
+    assert len(runs) == 8 and len({r.key for r in runs}) == 8
+
+
+def test_an_unknown_domain_is_refused_before_anything_runs(tmp_path: Path) -> None:
+    result = subprocess.run(
+        [sys.executable, str(RACE), "--envs", "Nowhere-v0", "--out", str(tmp_path)],
+        capture_output=True, text=True, timeout=120, check=False,
+    )
+    assert result.returncode != 0 and "no env config group has id 'Nowhere-v0'" in result.stderr
+    assert not any(tmp_path.iterdir())
