@@ -125,6 +125,7 @@ def outcome(run: Run, run_dir: Path, code: int) -> dict[str, Any]:
         "final_return": summary.get("final_mean_return"),
         "final_success": summary.get("final_success_rate"),
         "best_return": summary.get("best_mean_return"),
+        "best_success": summary.get("best_success_rate"),
         "first_solved_steps": None if solved is None else int(solved["timesteps"]),
         "first_solved_wall_s": None if solved is None else solved.get("wall_time_s"),
         "curve": [[r["timesteps"], r["mean_return"], r.get("success_rate", math.nan)]
@@ -221,6 +222,41 @@ def plot(records: list[dict[str, Any]], methods: list[str], out: Path) -> list[P
     return figures
 
 
+def results_records(records: list[dict[str, Any]], rows: list[dict[str, Any]], command: str,
+                    wall_seconds: float) -> list[dict[str, Any]]:
+    """The race as results records (``benchmarks/records.py``), one per domain and method, for
+    the docs' results page; the race's own figures go into each record's notes."""
+    sys.path.insert(0, str(Path(__file__).resolve().parent))
+    from records import make_record
+
+    made = []
+    for row in rows:
+        runs = [r for r in records if r["env"] == row["env"] and r["method"] == row["method"]
+                and r.get("status") == "finished"]
+        if not runs:
+            continue
+        budget = max(r["steps"] for r in runs)
+        per_seed = [{"seed": r["seed"], "best_return": r["best_return"],
+                     "best_success": r["best_success"], "final_return": r["final_return"],
+                     "final_success": r["final_success"], "wall_seconds": r["wall_time_s"]}
+                    for r in runs]
+        reference = rows[[x["env"] for x in rows].index(row["env"])]["label"]
+        notes = (
+            f"Race (benchmarks/race.py), final = the last periodic evaluation. Solved (≥ 90 % "
+            f"success) in {row['solved_runs']} of {row['seeds']} runs, first at "
+            f"{_cell(row['first_solved_steps'], ',.0f')} steps and "
+            f"{_cell(row['first_solved_wall_s'], '.0f')} s on average; "
+            f"{_cell(row['wall_per_10k_s'], '.0f')} s per 10,000 steps. Ratio to {reference}: "
+            f"final success {_cell(row['final_success_ratio'], '.2f')}, final return "
+            f"{_cell(row['final_return_ratio'], '.2f')}, wall time "
+            f"{_cell(row['wall_per_10k_s_ratio'], '.2f')}."
+        )
+        made.append(make_record(row["label"], row["env"], {"steps": int(budget)}, per_seed,
+                                command, wall_seconds, title=f"Race: {row['label']} on "
+                                f"{row['env']}", notes=notes))
+    return made
+
+
 def _plain(value: Any) -> Any:
     """``value`` as strict JSON: NaN (an unknown figure) becomes ``null``."""
     if isinstance(value, float) and not math.isfinite(value):
@@ -247,7 +283,10 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--jobs", type=int, default=2, help="runs at a time (one per core)")
     parser.add_argument("--out", type=Path, default=ROOT / "multirun" / "race")
     parser.add_argument("--json", type=Path, default=None,
-                        help="where to write the results (default: OUT/race.json)")
+                        help="where to write the race's detail (default: OUT/race.json)")
+    parser.add_argument("--records", type=Path, default=None, metavar="PATH",
+                        help="also write results records (benchmarks/records.py) for the docs' "
+                             "results page, e.g. docs/results/race.json")
     parser.add_argument("overrides", nargs="*",
                         help="more pamdp train overrides for every run, after --")
     args = parser.parse_args(argv)
@@ -267,16 +306,22 @@ def main(argv: list[str] | None = None) -> None:
     path.parent.mkdir(parents=True, exist_ok=True)
     commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True,
                             text=True, cwd=ROOT).stdout.strip() or None
+    command = "python benchmarks/race.py " + " ".join(sys.argv[1:] if argv is None else argv)
     path.write_text(json.dumps(_plain({
         "kind": "race",
-        "command": "python benchmarks/race.py " + " ".join(sys.argv[1:] if argv is None
-                                                            else argv),
+        "command": command,
         "date": datetime.date.today().isoformat(),
         "commit": commit,
         "summary": rows,
         "runs": records,
     }), indent=1, allow_nan=False) + "\n")
     print(f"\nwrote {path} and {', '.join(str(f) for f in figures)}")
+    if args.records is not None:
+        from records import write_records
+
+        wall = time.perf_counter() - start
+        write_records(args.records, _plain(results_records(records, rows, command, wall)))
+        print(f"wrote {args.records}")
     failed = [r for r in records if r.get("status") != "finished"]
     if failed:
         print(f"{len(failed)} run(s) did not finish: "

@@ -16,8 +16,10 @@ TINY = ["--envs", "PamdpBandit-v0", "--methods", "hybrid-dqn-sac", "mpdqn", "--s
 
 
 def race(out: Path, *args: str) -> subprocess.CompletedProcess:
+    """The tiny race, writing its results records too."""
     return subprocess.run(
-        [sys.executable, str(RACE), *TINY, "--out", str(out), *args, "--", "torch_threads=1"],
+        [sys.executable, str(RACE), *TINY, "--out", str(out), "--records",
+         str(out / "records.json"), *args, "--", "torch_threads=1"],
         capture_output=True, text=True, timeout=900, check=False,
     )
 
@@ -42,6 +44,15 @@ def test_a_tiny_race_reports_every_method_and_resumes(tmp_path: Path) -> None:
         mean / rows["hybrid-dqn-sac"]["final_return"])
     assert "| PamdpBandit-v0 | hybrid-dqn-sac | 2 |" in result.stdout
     assert (tmp_path / "race_PamdpBandit-v0.png").stat().st_size > 0
+    sys.path.insert(0, str(RACE.parent))
+    try:
+        from records import load_records
+    finally:
+        sys.path.remove(str(RACE.parent))
+    made = load_records(tmp_path / "records.json")  # what the docs build checks
+    assert [(r["method"], r["seeds"]) for r in made] == [("hybrid-dqn-sac", [3, 4]),
+                                                          ("mpdqn", [3, 4])]
+    assert made[1]["runs"][0]["final_return"] == runs[("mpdqn", 3)]["final_return"]
 
     again = race(tmp_path)  # finished runs are skipped, the same figures come back
     assert again.returncode == 0, again.stdout + again.stderr
