@@ -58,6 +58,7 @@ nav:
       - Quick start: guide/quickstart.md
       - How the two agents learn together: guide/coordination.md
       - Presets: guide/presets.md
+      - Normalisation: normalization.md
       - Tips: guide/tips.md
   - Environments: environments.md
   - Experiments:
@@ -72,8 +73,13 @@ nav:
       - "Study: Goal PPO-SAC": tune/goal-ppo-sac/report.md
       - "Study: Goal QR-DQN-SAC": tune/goal-qrdqn-sac/report.md
   - Errors: errors.md
-  - Baselines: baselines.md
-  - Results: results.md
+  - Baselines:
+      - Overview: baselines.md
+      - H-PPO: hppo.md
+      - Hybrid SAC: hsac.md
+  - Results:
+      - Every run: results.md
+      - "Platform: why a seed stops at the last gap": platform-last-gap.md
   - History:
       - Lab notebook: history.md
       - The sweep before the coordination change: sweep_report.md

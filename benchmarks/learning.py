@@ -9,6 +9,10 @@ edge; Goal: scoring, P(goal)), the first step with ≥ 90 % success and the wall
 ``--json PATH`` also writes them as a results file (``benchmarks/records.py``), the format the
 docs' results page is generated from.
 
+``--journal PATH`` appends each finished run to a JSON-lines file and skips the runs it
+already holds, so a long study resumes where it stopped (``--first-seed 100`` for seeds that no
+choice used).
+
 Run: ``python benchmarks/learning.py --env Platform-v0 --pair ppo-sac --seeds 5``
 """
 
@@ -59,6 +63,23 @@ def train_one(args: tuple) -> dict:
             "final": (final.mean_return, final.success_rate)}
 
 
+def read_journal(path: Path, settings: str) -> dict[int, dict]:
+    """The runs of ``path`` (``--journal``) trained with ``settings``, by seed."""
+    if not path.exists():
+        return {}
+    runs = {}
+    for number, line in enumerate(path.read_text(encoding="utf-8").splitlines(), start=1):
+        try:
+            run = json.loads(line)
+        except json.JSONDecodeError:
+            print(f"{path}, line {number}: not JSON (a run cut short while writing?); "
+                  "it is trained again", file=sys.stderr)
+            continue
+        if run.pop("settings", None) == settings:
+            runs[run["seed"]] = run
+    return runs
+
+
 def iqm(values: np.ndarray) -> float:
     """Interquartile mean (the mean of the middle 50 %, as ``scipy.stats.trim_mean(x, 0.25)``)."""
     values = np.sort(values)
@@ -95,6 +116,10 @@ def main() -> None:
                         help="SB3 keyword arguments of the continuous agent, as JSON")
     parser.add_argument("--json", type=Path, default=None, metavar="PATH",
                         help="also write the runs as a results file (benchmarks/records.py)")
+    parser.add_argument("--journal", type=Path, default=None, metavar="PATH",
+                        help="append each finished run to this JSON-lines file and skip the "
+                             "runs it already holds (same settings and seed): a long study "
+                             "resumes where it stopped, across sessions")
     args = parser.parse_args()
     start = time.perf_counter()
     from pamdp.presets import load_preset
@@ -108,8 +133,16 @@ def main() -> None:
          agent_kwargs)
         for seed in range(args.first_seed, args.first_seed + args.seeds)
     ]
+    settings = json.dumps([job[:2] + job[3:] for job in jobs[:1]], sort_keys=True, default=str)
+    done = read_journal(args.journal, settings) if args.journal else {}
+    todo = [job for job in jobs if job[2] not in done]
     with multiprocessing.get_context("spawn").Pool(args.jobs) as pool:
-        runs = pool.map(train_one, jobs)
+        for run in pool.imap_unordered(train_one, todo):
+            done[run["seed"]] = run
+            if args.journal:
+                with args.journal.open("a", encoding="utf-8") as journal:
+                    journal.write(json.dumps({"settings": settings, **run}) + "\n")
+    runs = [done[job[2]] for job in jobs]
 
     best = np.array([max(r for _, r, _ in run["curve"]) for run in runs])
     best_success = np.array([max(run["curve"], key=lambda c: c[1])[2] for run in runs])

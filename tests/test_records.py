@@ -147,3 +147,25 @@ def test_baselines_benchmark_writes_a_record(tmp_path):
     row = json.loads((tmp_path / "runs.jsonl").read_text().splitlines()[0])
     assert run["final_return"] == pytest.approx(row["mean_return"])
     assert run["best_return"] == pytest.approx(row["best_periodic_return"])
+
+
+@pytest.mark.slow
+def test_a_learning_study_with_a_journal_resumes_without_training_again(tmp_path):
+    journal = tmp_path / "study.jsonl"
+    args = ["--env", "PamdpBandit-v0", "--pair", "dqn-sac", "--seeds", "2", "--first-seed", "5",
+            "--jobs", "1", "--steps", "200", "--eval-freq", "100", "--eval-episodes", "2",
+            "--final-episodes", "2", "--journal", str(journal)]
+    first = _run_benchmark("learning.py", args, tmp_path / "first.json")
+    lines = journal.read_text().splitlines()
+    assert sorted(json.loads(line)["seed"] for line in lines) == [5, 6]
+    journal.write_text(lines[0] + "\n" + '{"seed": 6, "cut sho')  # a run cut short
+    second = _run_benchmark("learning.py", args, tmp_path / "second.json")
+    kept = json.loads(lines[0])["seed"]
+    for a, b in zip(first["runs"], second["runs"]):
+        if a["seed"] == kept:
+            assert a == b  # read back, not trained again
+        else:
+            assert a["final_return"] == b["final_return"]  # trained again: same seed, same run
+    other = _run_benchmark("learning.py", [*args[:-2], "--steps", "100", "--journal",
+                                           str(journal)], tmp_path / "other.json")
+    assert other["budget"] == {"steps": 100}  # other settings are never read from the journal
