@@ -12,3 +12,14 @@ def headless_sdl(monkeypatch: pytest.MonkeyPatch) -> None:
     monkeypatch.setenv("SDL_VIDEODRIVER", "dummy")
     monkeypatch.setenv("SDL_AUDIODRIVER", "dummy")
     pytest.importorskip("pygame")
+
+
+#: Modules whose every test counts as slow (they start Optuna studies and worker processes, or
+#: train every agent); their own files are being reworked, so the mark is given here.
+SLOW_MODULES = ("test_tune.py", "test_agent_contract.py")
+
+
+def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
+    for item in items:
+        if item.path.name in SLOW_MODULES:
+            item.add_marker(pytest.mark.slow)

@@ -94,6 +94,7 @@ def test_soft_and_hard_target_updates() -> None:
     assert copy.weight is not source.weight and torch.equal(copy.weight, source.weight)
 
 
+@pytest.mark.slow
 def test_pdqn_update_moves_targets_by_tau() -> None:
     agent = small_baseline("pdqn", tau_q=0.25, tau_parameters=0.5)
     agent.learn(total_timesteps=20)  # fills the buffer past learning_starts
@@ -369,6 +370,7 @@ def test_non_pamdp_env_and_bad_hyperparameters() -> None:
         small_baseline("pdqn").learn()
 
 
+@pytest.mark.slow
 def test_an_episode_budget_ends_after_whole_episodes() -> None:
     agent = small_baseline("pdqn")
     agent.learn(total_timesteps=90)
@@ -377,6 +379,7 @@ def test_an_episode_budget_ends_after_whole_episodes() -> None:
     assert agent.num_episodes == episodes + 4 and agent.episode_lengths[-1] == 3
 
 
+@pytest.mark.slow
 def test_episode_cap_truncates_as_non_terminal() -> None:
     agent = small_baseline("pdqn", max_episode_steps=2)
     agent.learn(total_timesteps=20)
@@ -385,6 +388,7 @@ def test_episode_cap_truncates_as_non_terminal() -> None:
 
 
 # --- learning on the bandit ----------------------------------------------------------------
+@pytest.mark.slow
 @pytest.mark.parametrize(
     ("algo", "steps", "overrides", "fraction"),
     [

@@ -67,6 +67,7 @@ def test_partner_epsilon_floors_the_discrete_partner_with_uniform_choices():
     assert changed == pytest.approx(0.3 * 2 / 3, abs=0.03)
 
 
+@pytest.mark.slow
 def test_a_linear_partner_epsilon_decays_over_the_continuous_agents_share():
     obs = states(300)
     agent = pamdp.HybridPolicy(

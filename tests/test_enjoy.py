@@ -27,6 +27,7 @@ def bandit_run(tmp_path_factory: pytest.TempPathFactory) -> Path:
     return trained_run(tmp_path_factory.mktemp("bandit"), "env=bandit", "total_timesteps=200")
 
 
+@pytest.mark.slow
 def test_enjoy_prints_the_returns(bandit_run: Path, capsys: pytest.CaptureFixture[str]) -> None:
     assert enjoy.main([str(bandit_run), "--episodes", "3"]) == 0
     out = capsys.readouterr().out
@@ -34,6 +35,7 @@ def test_enjoy_prints_the_returns(bandit_run: Path, capsys: pytest.CaptureFixtur
     assert out.count("  episode ") == 3 and "mean return " in out
 
 
+@pytest.mark.slow
 def test_the_same_seed_replays_the_same_episodes(
     bandit_run: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
@@ -44,6 +46,7 @@ def test_the_same_seed_replays_the_same_episodes(
     assert outputs[0] == outputs[1] and "final_model.zip" in outputs[0]
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(
     ("args", "message"),
     [
@@ -67,6 +70,7 @@ def test_clear_errors(
     assert not list(tmp_path.iterdir()), "nothing is written on an error"
 
 
+@pytest.mark.slow
 def test_mp4_without_ffmpeg_suggests_a_gif(
     bandit_run: Path, capsys: pytest.CaptureFixture[str], tmp_path: Path
 ) -> None:
@@ -83,6 +87,7 @@ def test_a_directory_that_is_not_a_run(tmp_path: Path, capsys: pytest.CaptureFix
     assert "is not a pamdp train run directory" in capsys.readouterr().err
 
 
+@pytest.mark.slow
 def test_recording_a_platform_run_writes_a_gif(
     tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:

@@ -323,6 +323,7 @@ def test_same_seed_same_trajectory_and_different_seeds_differ(env_id: str) -> No
     assert transitions(env, actions, seed=8) != first
 
 
+@pytest.mark.slow
 def test_pygame_is_not_imported_without_a_render_mode() -> None:
     code = (
         "import sys, pamdp, gymnasium as gym\n"

@@ -192,6 +192,7 @@ def test_other_generators_get_the_same_transitions_as_literal_calls(kind: str) -
     np.testing.assert_equal(fast.np_random.bit_generator.state, literal_rng.bit_generator.state)
 
 
+@pytest.mark.slow
 def test_uniform_random_policy_matches_reference_statistics() -> None:
     """The reference's uniform random policy, reproduced as its ``description`` says.
 

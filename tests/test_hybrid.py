@@ -77,6 +77,7 @@ def test_every_paper_pair_trains_saves_and_loads(env_id, discrete, continuous, t
     loaded.learn(100)  # and it can go on training
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(("discrete", "continuous"), [("qrdqn", "tqc"), ("dqn", "crossq")])
 def test_sb3_contrib_algorithms_by_name(discrete, continuous):
     pytest.importorskip("sb3_contrib")
@@ -113,6 +114,7 @@ class StepLog(gym.Wrapper):
         return obs, reward, terminated, truncated, info
 
 
+@pytest.mark.slow
 def test_hand_over_stores_exactly_the_environment_sequence():
     StepLog.steps, StepLog.resets = [], 0
     turns = (7, 5)  # DQN's turn becomes 8 (train_freq 4); neither is a multiple of 3 steps
@@ -153,6 +155,7 @@ def test_hand_over_stores_exactly_the_environment_sequence():
 
 
 # --- schedules progress over the whole run ------------------------------------------------------
+@pytest.mark.slow
 def test_exploration_and_learning_rate_schedules_run_over_the_whole_learn_call():
     seen = []
     agent = pamdp.HybridPolicy(
@@ -181,6 +184,7 @@ def test_exploration_and_learning_rate_schedules_run_over_the_whole_learn_call()
     assert agent.discrete_model.exploration_rate == pytest.approx(0.0, abs=2e-3)
 
 
+@pytest.mark.slow
 def test_budgets_are_pamdp_steps_of_both_agents_together():
     agent = pamdp.HybridPolicy(BANDIT, FAST["dqn"], FAST["sac"], cycle_steps=(32, 8), seed=0)
     agent.learn(200)
@@ -195,6 +199,7 @@ def test_budgets_are_pamdp_steps_of_both_agents_together():
 
 
 # --- acting, evaluation, logs and persistence ---------------------------------------------------
+@pytest.mark.slow
 def test_predict_single_and_batch_and_evaluate():
     agent = pamdp.HybridPolicy("Platform-v0", FAST["dqn"], FAST["sac"], seed=0)
     env = gym.make("Platform-v0")
@@ -209,6 +214,7 @@ def test_predict_single_and_batch_and_evaluate():
     assert 0.0 <= result.success_rate <= 1.0  # Platform reports is_success
 
 
+@pytest.mark.slow
 def test_tensorboard_and_monitor_files(tmp_path):
     """Besides the evaluation log (tests/test_agent_contract.py): one TensorBoard run per agent,
     and the training episodes in the Monitor CSV, each once."""
@@ -354,6 +360,7 @@ def test_hand_edited_or_damaged_checkpoints_give_a_value_error(
     assert str(damaged) in str(info.value)
 
 
+@pytest.mark.slow
 def test_hundreds_of_turns_do_not_pile_up_callbacks():
     agent = pamdp.HybridPolicy(
         BANDIT,

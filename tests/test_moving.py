@@ -429,6 +429,7 @@ def test_the_config_group_entries_compose(group: str, env_id: str, algo: str) ->
     assert cfg.env.id == env_id and cfg.env.wrapper is None
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(("group", "algo"), [("moving", "hybrid"), ("sliding", "mpdqn")])
 def test_pamdp_train_runs_on_them_and_pamdp_enjoy_records_them(
     group: str, algo: str, tmp_path: Path, capsys: pytest.CaptureFixture[str]

@@ -156,6 +156,7 @@ def test_make_views_accepts_a_vec_env_of_one_of_envs() -> None:
 FAST = {"learning_starts": 50, "buffer_size": 5_000}
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("how", ["id", "instance", "factory"])
 def test_hybrid_policy_trains_on_a_one_of_env(how: str) -> None:
     env_id = one_of_id("PamdpBandit-v0")
@@ -167,6 +168,7 @@ def test_hybrid_policy_trains_on_a_one_of_env(how: str) -> None:
     assert evaluation.returns.shape == (3,) and np.isfinite(evaluation.returns).all()
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("algo", ["pdqn", "mpdqn", "paddpg", "qpamdp"])
 def test_the_baselines_train_on_a_one_of_env(algo: str) -> None:
     env_id = one_of_id("PamdpBandit-v0")
@@ -178,6 +180,7 @@ def test_the_baselines_train_on_a_one_of_env(algo: str) -> None:
     assert np.isfinite(agent.evaluate_episodes(env_id, n_episodes=2, seed=0).returns).all()
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(
     ("algo", "how"), [("hybrid", "env.id"), ("mpdqn", "env.id"), ("hybrid", "env.wrapper")]
 )

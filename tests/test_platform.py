@@ -163,6 +163,7 @@ def test_boundary_at_x_475_observes_and_moves_enemy_1() -> None:
     assert tuple(state[4:8]) == (275.0 / 275.0, 50.0 / 275.0, 235.0 / 235.0, 475.0 / 1035.0)
 
 
+@pytest.mark.slow
 def test_uniform_random_policy_matches_reference_statistics() -> None:
     """The reference's uniform random policy, reproduced as its ``description`` says.
 

@@ -203,6 +203,7 @@ def test_a_wrapper_that_cannot_be_imported_is_a_config_error():
         config.make_env_factory(cfg)
 
 
+@pytest.mark.slow
 def test_a_tuned_block_written_by_pamdp_tune_is_a_valid_preset(tmp_path: Path):
     optuna = pytest.importorskip("optuna")
     from pamdp.experiments import tune
@@ -226,6 +227,7 @@ def test_a_tuned_block_written_by_pamdp_tune_is_a_valid_preset(tmp_path: Path):
     pamdp.HybridPolicy(preset.env_factory(), **preset.policy_kwargs(), seed=0).close()
 
 
+@pytest.mark.slow
 def test_tune_trains_in_the_wrapped_environment(tmp_path: Path):
     pytest.importorskip("optuna")
     from pamdp.experiments import tune

@@ -24,6 +24,7 @@ def relied_on(internal: str, what: str) -> str:
     return f"{SB3}: HybridPolicy relies on {internal} ({what}), which has changed."
 
 
+@pytest.mark.slow
 def test_the_progress_hook_keeps_its_signature_and_feeds_the_schedules() -> None:
     hook = "BaseAlgorithm._update_current_progress_remaining"
     signature = inspect.signature(DQN._update_current_progress_remaining)
@@ -49,6 +50,7 @@ def test_the_progress_hook_keeps_its_signature_and_feeds_the_schedules() -> None
         pytest.fail(relied_on(hook, f"excluded from save: {e}"))
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(("cls", "env"), [(DQN, "CartPole-v1"), (SAC, "Pendulum-v1")])
 def test_off_policy_learn_continues_from_last_obs(cls: type, env: str) -> None:
     model = cls("MlpPolicy", env, learning_starts=1_000, seed=0)
@@ -65,6 +67,7 @@ def test_off_policy_learn_continues_from_last_obs(cls: type, env: str) -> None:
     )
 
 
+@pytest.mark.slow
 def test_on_policy_learn_continues_from_last_obs_and_episode_starts() -> None:
     model = PPO("MlpPolicy", "CartPole-v1", n_steps=32, batch_size=32, n_epochs=1, seed=0)
     model.learn(32)

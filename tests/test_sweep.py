@@ -39,6 +39,7 @@ def summaries(sweep_dir: Path) -> dict[str, dict]:
     }
 
 
+@pytest.mark.slow
 def test_a_failing_job_does_not_stop_the_others_and_a_rerun_skips_finished_ones(
     tmp_path: Path,
 ) -> None:
@@ -109,6 +110,7 @@ def test_ray_launcher_on_a_local_ray_instance(tmp_path: Path) -> None:
     assert "2 runs, 2 trained, 0 skipped (finished before), 0 failed." in result.stdout
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("n_jobs", [1, 2])
 def test_a_job_refused_by_its_run_directory_leaves_it_alone_and_is_counted(
     tmp_path: Path, n_jobs: int
@@ -130,6 +132,7 @@ def test_a_job_refused_by_its_run_directory_leaves_it_alone_and_is_counted(
     assert not (run_dir / "error.txt").exists()
 
 
+@pytest.mark.slow
 def test_every_configuration_of_a_sweep_gets_its_own_directory(tmp_path: Path) -> None:
     """Sweeping an SB3 keyword: each value its own run directory, its own error, and the
     summary counts what happened (simultaneous jobs)."""
@@ -150,6 +153,7 @@ def test_every_configuration_of_a_sweep_gets_its_own_directory(tmp_path: Path) -
     assert "2 runs, 1 trained, 0 skipped (finished before), 1 failed." in result.stdout
 
 
+@pytest.mark.slow
 def test_a_run_directory_is_held_by_one_process_at_a_time(tmp_path: Path) -> None:
     from pamdp.experiments import rundir, train
 

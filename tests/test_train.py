@@ -96,6 +96,7 @@ def tiny_run(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, subprocess
     return root / "run", result
 
 
+@pytest.mark.slow
 def test_a_run_writes_every_artifact(tiny_run: tuple[Path, subprocess.CompletedProcess]) -> None:
     run_dir, result = tiny_run
     for name in (
@@ -164,6 +165,7 @@ def test_a_run_writes_every_artifact(tiny_run: tuple[Path, subprocess.CompletedP
     assert 0 <= k < 3 and len(params) == 3
 
 
+@pytest.mark.slow
 def test_same_config_and_seed_give_the_same_numbers(
     tiny_run: tuple[Path, subprocess.CompletedProcess], tmp_path: Path
 ) -> None:
@@ -173,6 +175,7 @@ def test_same_config_and_seed_give_the_same_numbers(
     assert numbers(eval_rows(tmp_path / "again")) == numbers(eval_rows(run_dir))
 
 
+@pytest.mark.slow
 def test_a_finished_run_is_skipped(tiny_run: tuple[Path, subprocess.CompletedProcess]) -> None:
     run_dir, _ = tiny_run
     before = {
@@ -186,6 +189,7 @@ def test_a_finished_run_is_skipped(tiny_run: tuple[Path, subprocess.CompletedPro
     assert {p: p.stat().st_mtime_ns for p in before} == before
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(
     ("override", "expected"),
     [
@@ -206,6 +210,7 @@ def test_a_refused_run_leaves_the_directory_byte_for_byte(
     assert snapshot(run_dir) == before, "the refused run changed the directory"
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(
     ("damage", "expected"),
     [
@@ -251,6 +256,7 @@ def test_the_summary_tells_trained_from_requested_steps() -> None:
     assert summary["total_timesteps"] == 3072 and summary["requested_timesteps"] == 3000
 
 
+@pytest.mark.slow
 def test_a_killed_run_resumes_from_its_checkpoint(tmp_path: Path) -> None:
     run_dir = tmp_path / "run"
     args = [
@@ -304,6 +310,7 @@ def monitor_rows(run_dir: Path) -> list[dict[str, str]]:
         return list(csv.DictReader(f))
 
 
+@pytest.mark.slow
 def test_resuming_drops_the_episodes_of_the_discarded_steps_from_the_monitor_log(
     tmp_path: Path,
 ) -> None:
@@ -317,6 +324,7 @@ def test_resuming_drops_the_episodes_of_the_discarded_steps_from_the_monitor_log
     assert rows == ["1.0,3,0.1", "1.0,3,0.2", "1.0,3,0.3", "2.0,3,1.2"]
 
 
+@pytest.mark.slow
 def test_ctrl_c_ends_with_one_line_and_an_interrupted_run_that_resumes(tmp_path: Path) -> None:
     run_dir = tmp_path / "run"
     # Long enough that a loaded machine cannot finish the run before the signal arrives.
@@ -348,6 +356,7 @@ def test_ctrl_c_ends_with_one_line_and_an_interrupted_run_that_resumes(tmp_path:
     assert rundir.read_json(run_dir / "summary.json")["status"] == "finished"
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(
     ("override", "expected"),
     [
@@ -365,6 +374,7 @@ def test_bad_values_give_a_one_line_error(override: str, expected: str, tmp_path
     assert lines[0].startswith("pamdp train: error: ") and expected in lines[0]
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(
     ("override", "expected"),
     [
@@ -445,6 +455,7 @@ def test_every_agent_yaml_names_an_algorithm_of_its_role() -> None:
             assert agent.kwargs == {}, "the shipped configurations are SB3's defaults"
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("algo", ["pdqn", "mpdqn", "paddpg", "qpamdp"])
 def test_baselines_run_through_the_same_runner(algo, tmp_path):
     run_dir = tmp_path / "run"
@@ -462,6 +473,7 @@ def test_baselines_run_through_the_same_runner(algo, tmp_path):
     assert again.returncode == 0 and "Skipped" in again.stdout + again.stderr
 
 
+@pytest.mark.slow
 def test_a_bad_baseline_keyword_is_a_one_line_error(tmp_path):
     result = pamdp_train("algo=pdqn", "env=bandit", "+algo.kwargs.no_such_option=1",
                          f"hydra.run.dir={tmp_path / 'run'}", cwd=tmp_path)

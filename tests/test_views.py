@@ -157,6 +157,7 @@ def test_views_need_a_pamdp():
         pamdp.make_views(make_vec_env("CartPole-v1", 1))
 
 
+@pytest.mark.slow
 def test_views_over_subprocess_environments():
     # "pamdp:" makes each worker process import pamdp, which registers the environment.
     venv = make_vec_env("pamdp:Platform-v0", 2, seed=SEED, vec_env_cls=SubprocVecEnv)
