@@ -89,7 +89,8 @@ def _make_specs() -> dict[str, list[dict]]:
     specs["a"].append(
         _run_spec("paddpg", "Platform-v0", None, None, 0, [98.0] * 3, None, 0, "running")
     )
-    # Sweep B: Goal-v0 with success rates, DQN-SAC x 8 seeds, PA-DDPG x 4, H-PPO x 2.
+    # Sweep B: Goal-v0 with success rates, DQN-SAC x 8 seeds, PA-DDPG x 4, H-PPO and Hybrid SAC
+    # x 2 each.
     for seed in range(8):
         rets = _curve(rng, N_EVALS, -20.0, 45.0, 2)
         succ = _values(rng, N_EVALS, 0.0, 1.0, 2)
@@ -321,7 +322,7 @@ def test_load_runs_per_run_values(sweep: dict) -> None:
         data = report.load_sweep([sweep["a"], sweep["b"]])
     runs = data.runs
     finished = [s for s in sweep["specs"]["a"] + sweep["specs"]["b"] if s["status"] == "finished"]
-    assert len(runs) == len(finished) == 16 + 4 + 1 + 2 + 8 + 4 + 2
+    assert len(runs) == len(finished) == 16 + 4 + 1 + 2 + 8 + 4 + 2 + 2
     assert len(data.skipped) == 2
     for spec in finished:
         sel = runs[
@@ -398,7 +399,7 @@ def test_mean_std_tables_by_hand(sweep: dict, env: str, metric: str, column: str
         assert [r[0] for r in baselines[1:]] == ["P-DQN", "MP-DQN", "Q-PAMDP"]
         assert base_cells["MP-DQN"].endswith("(n=1)")
     else:
-        assert [r[0] for r in baselines[1:]] == ["PA-DDPG", "H-PPO"]
+        assert [r[0] for r in baselines[1:]] == ["PA-DDPG", "H-PPO", "Hybrid SAC"]
     # The same cells are in report.md (stdout).
     for cell in [*cells.values(), *base_cells.values()]:
         assert f"| {cell} |" in sweep["stdout"]

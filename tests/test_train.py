@@ -448,6 +448,9 @@ def test_every_agent_yaml_names_an_algorithm_of_its_role() -> None:
 
     for role in ("discrete", "continuous"):
         files = sorted((train.CONFIG_DIR / role).glob("*.yaml"))
+        auto = OmegaConf.to_container(OmegaConf.load(train.CONFIG_DIR / role / "auto.yaml"))
+        assert auto == {"name": f"${{pamdp_default_pair:{role}}}", "kwargs": {}}  # a pair's half
+        files = [path for path in files if path.stem != "auto"]
         assert {path.stem for path in files} == set(algorithm_names(role)), "one file per name"
         for path in files:
             agent = OmegaConf.load(path)

@@ -415,11 +415,12 @@ def test_a_study_from_before_the_aggregate_resumes_as_the_mean(tmp_path: Path) -
 
 # --- the preset block as trial 0 ----------------------------------------------------------
 def test_preset_values_map_onto_the_search_space(monkeypatch: pytest.MonkeyPatch) -> None:
-    """Platform's dqn-sac block lies inside the space: its parameters rebuild it exactly, also
-    where two parameters make one kwarg (cycle_steps, DQN's gradient_steps)."""
+    """Platform's dqn-sac block (an experimental one: the pair has no tuned block) lies inside
+    the space: its parameters rebuild it exactly, also where two parameters make one kwarg
+    (cycle_steps, DQN's gradient_steps)."""
     monkeypatch.setattr(preset, "preset_file", preset_file)  # the packaged presets
     hyper, source = preset.preset_hyperparams("Platform-v0", "dqn-sac")
-    assert source == "Platform-v0.yaml, block dqn-sac"
+    assert source == "Platform-v0.yaml, experimental block dqn-sac"
     params, fixed = preset.space_params("dqn-sac", hyper)
     assert fixed == {}
     rebuilt = T.sample_hyperparams(optuna.trial.FixedTrial(params), "dqn-sac")

@@ -36,7 +36,8 @@ _Path = tuple[str, ...]
 
 
 def preset_hyperparams(env_id: str, pair: str) -> tuple[dict[str, dict[str, Any]], str] | None:
-    """The pair's ``preset=tuned`` kwargs on ``env_id`` as a trial takes them
+    """The pair's ``preset=tuned`` kwargs on ``env_id`` (its ``experimental`` block where it
+    has no tuned one) as a trial takes them
     (``{"hybrid": ..., "discrete": ..., "continuous": ...}``), and where they come from;
     ``None`` if the environment has no preset file.
 
@@ -45,14 +46,18 @@ def preset_hyperparams(env_id: str, pair: str) -> tuple[dict[str, dict[str, Any]
     path = preset_file(env_id)
     if not path.exists():
         return None
-    preset = load_preset(env_id, pair, "tuned", path=path)
+    preset, section = load_preset(env_id, pair, "tuned", path=path), "block"
+    if not preset.tuned_pair:  # the pair's current block may be an experimental one
+        experimental = load_preset(env_id, pair, "experimental", path=path)
+        if experimental.tuned_pair:
+            preset, section = experimental, "experimental block"
     hybrid = {k: v for k, v in preset.hybrid.items() if k != "reward_scale"}  # the study's
     hyper = {
         "hybrid": copy.deepcopy(hybrid),
         "discrete": copy.deepcopy(preset.discrete),
         "continuous": copy.deepcopy(preset.continuous),
     }
-    block = f"block {pair}" if preset.tuned_pair else f"default block (no {pair} block)"
+    block = f"{section} {pair}" if preset.tuned_pair else f"default block (no {pair} block)"
     return hyper, f"{path.name}, {block}"
 
 
