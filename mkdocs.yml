@@ -90,6 +90,7 @@ nav:
       - Views: api/views.md
       - PamdpToMdp and wrappers: api/wrappers.md
       - Spaces: api/spaces.md
+      - Algorithms and pairs: api/algos.md
       - Presets: api/presets.md
       - Baselines: api/baselines.md
       - Environments: api/envs.md

@@ -178,8 +178,10 @@ def test_malformed_preset_files_are_refused_naming_the_file(tmp_path, content, m
 def test_unknown_presets_pairs_and_environments_are_refused():
     with pytest.raises(ValueError, match="Unknown preset 'tunned'"):
         load_preset("Platform-v0", "ppo-sac", "tunned")
-    with pytest.raises(ValueError, match="'<discrete>-<continuous>'"):
+    with pytest.raises(ValueError, match=r"written DISCRETE-CONTINUOUS.*'ppo_sac'"):
         load_preset("Platform-v0", "ppo_sac")
+    with pytest.raises(ValueError, match="'sac' cannot be the discrete half"):
+        load_preset("Platform-v0", "sac-ppo")
     with pytest.raises(ValueError, match="No tuned preset for this environment"):
         load_preset("Unknown-v9", "ppo-sac")
     assert set(PRESETS) == {"tuned", "experimental", "paper", "none"}

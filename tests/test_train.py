@@ -441,21 +441,26 @@ def test_the_experiments_compose(experiment: str) -> None:
         }
 
 
-def test_every_agent_yaml_names_an_algorithm_of_its_role() -> None:
-    from omegaconf import OmegaConf
+def test_the_agent_groups_are_the_registry() -> None:
+    """``discrete=NAME`` / ``continuous=NAME`` offer exactly the registry's algorithms of that
+    role (SB3's defaults), plus ``auto``, the environment's default pair."""
+    from hydra import compose, initialize_config_dir
+    from hydra.core.config_store import ConfigStore
 
-    from pamdp.hybrid.algorithms import algorithm_names
+    from pamdp.algos import algorithm_names
 
+    store = ConfigStore.instance().repo
     for role in ("discrete", "continuous"):
-        files = sorted((train.CONFIG_DIR / role).glob("*.yaml"))
-        auto = OmegaConf.to_container(OmegaConf.load(train.CONFIG_DIR / role / "auto.yaml"))
-        assert auto == {"name": f"${{pamdp_default_pair:{role}}}", "kwargs": {}}  # a pair's half
-        files = [path for path in files if path.stem != "auto"]
-        assert {path.stem for path in files} == set(algorithm_names(role)), "one file per name"
-        for path in files:
-            agent = OmegaConf.load(path)
-            assert agent.name == path.stem and agent.name in algorithm_names(role)
-            assert agent.kwargs == {}, "the shipped configurations are SB3's defaults"
+        options = {name.removesuffix(".yaml") for name in store[role]}
+        assert options == {*algorithm_names(role), "auto"}
+        assert not list((train.CONFIG_DIR / role).glob("*.yaml")), "one source of options"
+    with initialize_config_dir(str(train.CONFIG_DIR), version_base="1.3"):
+        for role in ("discrete", "continuous"):
+            for name in algorithm_names(role):
+                cfg = compose("train", overrides=[f"{role}={name}"])
+                assert cfg[role].name == name and dict(cfg[role].kwargs) == {}
+        goal = compose("train", overrides=["env=goal"])
+        assert (goal.discrete.name, goal.continuous.name) == ("dqn", "sac")
 
 
 @pytest.mark.slow

@@ -20,6 +20,7 @@ import pytest
 import yaml
 from optuna.trial import TrialState
 
+from pamdp.algos import algorithm_names
 from pamdp.evaluation import Evaluation
 from pamdp.experiments import tune as T
 from pamdp.experiments.tune import cli, objective, preset, workers
@@ -27,7 +28,6 @@ from pamdp.experiments.tune.preset import PRESET_ATTR
 from pamdp.experiments.tune.settings import make_settings
 from pamdp.experiments.tune.storage import HEARTBEAT_ATTR, WORKER_ATTR, worker_identity
 from pamdp.hybrid import HybridPolicy
-from pamdp.hybrid.algorithms import algorithm_names
 from pamdp.presets import preset_file
 
 ENV = "PamdpBandit-v0"
@@ -578,7 +578,8 @@ def test_invalid_hyperparameters_are_pruned_and_nan_fails(monkeypatch: pytest.Mo
     [
         ({"pair": "sac-ppo"}, "'sac' cannot be the discrete half"),
         ({"pair": "ppo-dqn"}, "'dqn' cannot be the continuous half"),
-        ({"pair": "foo-sac"}, "No search space for algorithm 'foo'"),
+        ({"pair": "foo-sac"}, "Unknown algorithm 'foo'"),
+        ({"pair": "trpo-sac"}, "No search space for algorithm 'trpo'"),
         ({"pair": "ppo"}, "DISCRETE-CONTINUOUS"),
         ({"budget": 0}, "budget must be a positive"),
         ({"metric": "reward"}, "Unknown metric 'reward'"),
@@ -599,7 +600,7 @@ def test_bad_input_is_a_clear_value_error(kwargs: dict, message: str) -> None:
     ("args", "message"),
     [
         (["--pair", "sac-ppo"], "cannot be the discrete half"),
-        (["--pair", "foo-sac"], "No search space"),
+        (["--pair", "foo-sac"], "Unknown algorithm 'foo'"),
         (["--pair", "ppo-sac", "--budget", "-5"], "budget must be a positive"),
         (["--pair", "ppo-sac", "--report-only"], "No study storage at"),
     ],

@@ -11,6 +11,7 @@ from __future__ import annotations
 import importlib
 from typing import TYPE_CHECKING, Any
 
+from pamdp.algos import ALGOS, Pair
 from pamdp.envs import register_envs
 from pamdp.presets import Preset, load_preset
 from pamdp.spaces import ParameterLayout, check_pamdp_action_space
@@ -40,11 +41,13 @@ _LAZY = (
 )
 
 __all__ = [
+    "ALGOS",
     "DiscreteView",
     "GoalObservationWrapper",
     "HybridPolicy",
     "LivePamdp",
     "OneOfParameters",
+    "Pair",
     "PamdpToMdp",
     "PamdpToMdpView",
     "ParameterLayout",

@@ -40,6 +40,7 @@ from typing import TYPE_CHECKING, Any
 
 import gymnasium as gym
 
+from pamdp.algos import Pair
 from pamdp.checks import positive_int
 from pamdp.save_util import import_object
 
@@ -89,8 +90,8 @@ class Preset:
 
     @property
     def algorithms(self) -> tuple[str, str]:
-        discrete, _, continuous = self.pair.partition("-")
-        return discrete, continuous
+        pair = Pair.parse(self.pair)
+        return pair.discrete, pair.continuous
 
     def policy_kwargs(
         self,
@@ -163,7 +164,7 @@ def load_preset(
     """
     if name not in PRESETS:
         raise ValueError(f"Unknown preset {name!r}; choose one of {list(PRESETS)}.")
-    check_pair(pair)
+    pair = Pair.parse(pair).id
     if name == "none":
         return Preset(name, env_id, pair)
     if name == "paper":
@@ -175,18 +176,6 @@ def load_preset(
         block = experimental_blocks(source).get(pair, block)
     merged = _merge(blocks.get("default", {}), block or {})
     return Preset(name, env_id, pair, **merged, source=source, tuned_pair=block is not None)
-
-
-def check_pair(pair: str) -> str:
-    """``pair`` if it is written ``"<discrete>-<continuous>"``.
-
-    :raises ValueError: otherwise.
-    """
-    if not isinstance(pair, str) or pair.count("-") != 1 or not all(pair.split("-")):
-        raise ValueError(
-            f"A pair is written '<discrete>-<continuous>' (e.g. 'ppo-sac'), got {pair!r}."
-        )
-    return pair
 
 
 def default_pair(env_id: str) -> str:
@@ -235,7 +224,7 @@ def _read_file(path: str | Path) -> dict[str, Any]:
         raise ValueError(f"{path} must map 'default' and pair names to blocks.")
     pair = blocks.get("default_pair", DEFAULT_PAIR)
     try:
-        check_pair(pair)
+        Pair.parse(pair)
     except ValueError as e:
         raise ValueError(f"{path}, default_pair: {e}") from None
     experimental = blocks.setdefault("experimental", {}) or {}

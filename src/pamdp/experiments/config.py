@@ -13,9 +13,10 @@ from typing import Any
 import gymnasium as gym
 from omegaconf import MISSING, DictConfig, OmegaConf
 
+from pamdp.algos import Pair
 from pamdp.checks import positive_int
 from pamdp.envs import find_spec
-from pamdp.experiments.methods import METHODS, Method, pair_name, uses_pair
+from pamdp.experiments.methods import METHODS, Method, uses_pair
 from pamdp.presets import PRESETS, env_factory, load_preset, sb3_arguments
 from pamdp.save_util import import_object
 
@@ -120,7 +121,7 @@ def apply_preset(cfg: DictConfig) -> DictConfig:
         )
     n_timesteps = None
     if uses_pair(resolved.algo.name):
-        pair = pair_name(resolved.discrete.name, resolved.continuous.name)
+        pair = Pair(resolved.discrete.name, resolved.continuous.name).id
         try:
             preset = load_preset(resolved.env.id, pair, name, path=path)
         except ValueError as e:

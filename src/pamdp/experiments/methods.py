@@ -18,23 +18,10 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Literal
 
+from pamdp.algos import Pair, algorithm_display
+
 #: How a method's agent is built: the hybrid pair or a baseline of :mod:`pamdp.baselines`.
 Kind = Literal["hybrid", "baseline"]
-
-#: Display names of the SB3 algorithms that make up the pairs; an unknown name is upper-cased.
-ALGORITHM_DISPLAY_NAMES: dict[str, str] = {
-    "dqn": "DQN",
-    "qrdqn": "QR-DQN",
-    "ppo": "PPO",
-    "a2c": "A2C",
-    "sac": "SAC",
-    "td3": "TD3",
-    "ddpg": "DDPG",
-    "tqc": "TQC",
-    "crossq": "CrossQ",
-    "trpo": "TRPO",
-}
-
 
 @dataclass(frozen=True)
 class Method:
@@ -80,16 +67,11 @@ def uses_pair(algo: str) -> bool:
     return method is None or method.uses_pair
 
 
-def pair_name(discrete: str, continuous: str) -> str:
-    """A hybrid pair as presets and ``pamdp tune --pair`` name it: ``dqn-sac``."""
-    return f"{discrete}-{continuous}"
-
-
 def method_id(algo: str, discrete: str | None = None, continuous: str | None = None) -> str:
     """The identifier of a method: ``hybrid-dqn-sac`` for a pair, the baseline's name
     (``pdqn``) otherwise."""
     if algo == HYBRID:
-        return f"{HYBRID}-{pair_name(str(discrete), str(continuous))}"
+        return f"{HYBRID}-{Pair(str(discrete), str(continuous)).id}"
     return algo
 
 
@@ -100,13 +82,13 @@ def display_name(name: str) -> str:
     method = METHODS.get(name)
     if method is not None and method.kind == "baseline":
         return method.display
-    return ALGORITHM_DISPLAY_NAMES.get(name, name.upper())
+    return algorithm_display(name)
 
 
 def method_display(algo: str, discrete: str | None = None, continuous: str | None = None) -> str:
     """How people read a method: ``DQN–SAC`` for a pair (an en dash), ``P-DQN`` otherwise."""
     if algo == HYBRID:
-        return f"{display_name(str(discrete))}–{display_name(str(continuous))}"
+        return Pair(str(discrete), str(continuous)).display
     return display_name(algo)
 
 

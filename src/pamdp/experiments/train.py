@@ -17,7 +17,9 @@ lost; an on-policy agent that resumes mid-rollout collects whole rollouts again,
 can end up to one rollout past ``total_timesteps``.
 
 New methods plug in through :data:`pamdp.experiments.methods.METHODS` and a YAML file in
-``conf/algo/``. Importing this module registers the schema with Hydra's ``ConfigStore``.
+``conf/algo/``. Importing this module registers with Hydra's ``ConfigStore`` the schema and
+the ``discrete`` and ``continuous`` config groups, one option per algorithm of
+:data:`pamdp.algos.ALGOS` (and ``auto``, the environment's default pair).
 """
 
 from __future__ import annotations
@@ -43,6 +45,7 @@ from hydra.core.hydra_config import HydraConfig
 from hydra.types import RunMode
 from omegaconf import DictConfig, OmegaConf
 
+from pamdp.algos import ROLES, Pair, algorithm_names
 from pamdp.checks import one_line
 from pamdp.experiments.agents import Agent, AgentContext, build_agent
 from pamdp.experiments.callbacks import FAILED_RUNS
@@ -86,16 +89,22 @@ log = logging.getLogger(__name__)
 
 
 ConfigStore.instance().store(name="train_schema", node=TrainConfig)
+# The `discrete` and `continuous` groups: one option per algorithm of the registry that can
+# play the role (SB3's defaults: kwargs {}), and `auto`, the half of the environment's default
+# pair (`default_pair` in its preset file).
+for _role in ROLES:
+    for _name in [*algorithm_names(_role), "auto"]:
+        _agent = f"${{pamdp_default_pair:{_role}}}" if _name == "auto" else _name
+        ConfigStore.instance().store(group=_role, name=_name, node={"name": _agent, "kwargs": {}})
 if not OmegaConf.has_resolver("pamdp_variant"):
     OmegaConf.register_new_resolver(
         "pamdp_variant",
         lambda *, _root_: variant_dir(_root_.hydra.sweep.dir, _root_.hydra.overrides.task),
     )
 if not OmegaConf.has_resolver("pamdp_default_pair"):
-    # conf/{discrete,continuous}/auto.yaml: the half of the environment's default pair.
     OmegaConf.register_new_resolver(
         "pamdp_default_pair",
-        lambda role, *, _root_: default_pair(_root_.env.id).split("-")[role == "continuous"],
+        lambda role, *, _root_: Pair.parse(default_pair(_root_.env.id)).half(role),
     )
 
 

@@ -3,7 +3,8 @@ agent, each learning in its own view of the same live PAMDP environments.
 
 - :mod:`~pamdp.hybrid.policy`: :class:`HybridPolicy` (turns, hand-over, schedules, save/load);
 - :mod:`~pamdp.hybrid.views`: the two SB3 ``VecEnv`` views (:func:`make_views`);
-- :mod:`~pamdp.hybrid.algorithms`: the SB3 algorithms by name and the role each can play.
+- :mod:`~pamdp.hybrid.algorithms`: an agent given by name or class, resolved and checked
+  against its role (the names: :data:`pamdp.algos.ALGOS`).
 """
 
 from pamdp.hybrid.algorithms import algorithm_names, resolve_algorithm

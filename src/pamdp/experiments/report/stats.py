@@ -11,8 +11,9 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
+from pamdp.algos import ALGOS
 from pamdp.envs import success_name
-from pamdp.experiments.methods import ALGORITHM_DISPLAY_NAMES, baseline_names
+from pamdp.experiments.methods import baseline_names
 from pamdp.experiments.report.load import MissingDependencyError, name_order
 
 
@@ -153,7 +154,7 @@ def metric_stats(
     stats = pd.DataFrame(rows)
     if stats.empty:
         return stats
-    algorithms = list(ALGORITHM_DISPLAY_NAMES)
+    algorithms = list(ALGOS)
     disc_order = name_order(stats.loc[stats.kind == "pair", "discrete"], algorithms)
     cont_order = name_order(stats.loc[stats.kind == "pair", "continuous"], algorithms)
     base_order = name_order(stats.loc[stats.kind == "baseline", "method"], baseline_names())

@@ -8,7 +8,8 @@ from dataclasses import dataclass
 
 import pandas as pd
 
-from pamdp.experiments.methods import ALGORITHM_DISPLAY_NAMES, display_name
+from pamdp.algos import ALGOS
+from pamdp.experiments.methods import display_name
 from pamdp.experiments.report.load import env_order, env_slug, name_order
 from pamdp.experiments.report.stats import (
     METRICS,
@@ -110,7 +111,7 @@ def build_tables(
             cells = stats.apply(_format_cell, axis=1, args=(metric, decimals))
             pairs = stats["kind"] == "pair"
             disc = [display_name(d) for d in dict.fromkeys(stats.loc[pairs, "discrete"])]
-            cont = name_order(stats.loc[pairs, "continuous"], list(ALGORITHM_DISPLAY_NAMES))
+            cont = name_order(stats.loc[pairs, "continuous"], list(ALGOS))
             cont = [display_name(c) for c in cont]
             grid = pd.DataFrame(_MISSING_CELL, index=disc, columns=cont, dtype=object)
             for i in stats.index[pairs]:

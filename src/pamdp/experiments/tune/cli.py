@@ -164,7 +164,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         return 2
     output = Path(args.output or Path("tune") / args.env / args.pair.lower())
     storage = args.storage or str(output / "study.log")
-    study_name = args.study_name or f"{args.env}-{args.pair.lower()}"
+    study_name = args.study_name or f"{args.env}-{args.pair.strip().lower()}"
     status = 0
     try:
         if args.report_only:

@@ -13,7 +13,7 @@ from typing import Any
 
 from optuna.trial import BaseTrial
 
-from pamdp.hybrid.algorithms import algorithm_names
+from pamdp.algos import ROLES, Pair, algorithm_names
 
 #: A search space: ``sampler(trial, prefix) -> constructor kwargs``; every parameter it
 #: suggests is named ``f"{prefix}.{name}"``.
@@ -177,7 +177,7 @@ def sample_ddpg(trial: BaseTrial, prefix: str) -> dict[str, Any]:
     return kwargs
 
 
-#: Search space of each algorithm, by its registered name (:mod:`pamdp.hybrid.algorithms`).
+#: Search space of each algorithm, by its registered name (:data:`pamdp.algos.ALGOS`).
 SAMPLERS: dict[str, Sampler] = {
     "ppo": sample_ppo,
     "a2c": sample_a2c,
@@ -222,30 +222,20 @@ def sample_hyperparams(trial: BaseTrial, pair: str) -> dict[str, dict[str, Any]]
     }
 
 
-def parse_pair(pair: str) -> tuple[str, str]:
-    """``"ppo-sac"`` -> ``("ppo", "sac")``, checking both have a search space and can play
-    their role.
+def parse_pair(pair: str) -> Pair:
+    """``"ppo-sac"`` -> ``Pair("ppo", "sac")`` (:meth:`pamdp.algos.Pair.parse`), checking
+    that both halves have a search space.
 
-    :raises ValueError: for a malformed pair, an algorithm without a search space, or one that
-        cannot play its half (e.g. SAC as the discrete agent).
+    :raises ValueError: for a malformed pair, an unknown name, one that cannot play its half
+        (e.g. SAC as the discrete agent), or an algorithm without a search space.
     """
-    parts = str(pair).lower().split("-")
-    if len(parts) != 2 or not all(parts):
-        raise ValueError(
-            f"--pair must be DISCRETE-CONTINUOUS, e.g. ppo-sac or dqn-td3; got {pair!r}."
-        )
-    for role, name in zip(("discrete", "continuous"), parts):
-        allowed = [n for n in algorithm_names(role) if n in SAMPLERS]
+    parsed = Pair.parse(pair)
+    for role in ROLES:
+        name = parsed.half(role)
         if name not in SAMPLERS:
+            allowed = [n for n in algorithm_names(role) if n in SAMPLERS]
             raise ValueError(
                 f"No search space for algorithm {name!r}; the {role} half can be one of "
                 f"{', '.join(allowed)}."
             )
-        if name not in allowed:
-            raise ValueError(
-                f"{name!r} cannot be the {role} half of the pair (it only acts in "
-                f"{'continuous' if role == 'discrete' else 'discrete'} action spaces); choose "
-                f"one of {', '.join(allowed)}."
-            )
-    return parts[0], parts[1]
-
+    return parsed

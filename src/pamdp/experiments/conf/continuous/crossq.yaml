@@ -1,4 +1,0 @@
-# The continuous agent: CrossQ (sb3-contrib).
-# `kwargs` go to its constructor unchanged (e.g. learning_rate, policy_kwargs); {} = SB3 defaults.
-name: crossq
-kwargs: {}
