@@ -71,14 +71,14 @@ PAIRS = {"dqn-sac": (FAST["dqn"], FAST["sac"]), "ppo-td3": (FAST["ppo"], FAST["t
 #: Budgets below are multiples of DQN's train_freq (4), so that the dqn-sac turns add up exactly.
 KINDS = {
     "hybrid-dqn-sac": AgentKind(
-        lambda seed: pamdp.HybridPolicy(BANDIT, *PAIRS["dqn-sac"], cycle_steps=48, seed=seed),
+        lambda seed: pamdp.HybridPolicy(BANDIT, *PAIRS["dqn-sac"], turn_steps=48, seed=seed),
         _nan_hybrid,
         nan_on_learn="continuous partner produced non-finite",
         nan_on_predict="the continuous agent produced non-finite parameters",
         checkpoint_kind="HybridPolicy",
     ),
     "hybrid-ppo-td3": AgentKind(
-        lambda seed: pamdp.HybridPolicy(BANDIT, *PAIRS["ppo-td3"], cycle_steps=64, seed=seed),
+        lambda seed: pamdp.HybridPolicy(BANDIT, *PAIRS["ppo-td3"], turn_steps=64, seed=seed),
         _nan_hybrid,
         exact_budget=False,
         nan_on_learn="continuous partner produced non-finite",

@@ -71,7 +71,7 @@ def test_partner_epsilon_floors_the_discrete_partner_with_uniform_choices():
 def test_a_linear_partner_epsilon_decays_over_the_continuous_agents_share():
     obs = states(300)
     agent = pamdp.HybridPolicy(
-        BANDIT, "dqn", "sac", partner_epsilon="lin_1.0", cycle_steps=(20, 40), seed=0
+        BANDIT, "dqn", "sac", partner_epsilon="lin_1.0", turn_steps=(20, 40), seed=0
     )
     greedy = chosen_ks(agent, obs, 1)  # progress remaining 1: every choice uniform
     assert np.mean(chosen_ks(agent, obs, 5) != greedy) > 0.3
@@ -126,7 +126,7 @@ SAFE = 0.4  # passing looks best until the parameters of the aiming actions are 
 # default turns 0.80 / 0.84; the default (exploring partner, default turns) 0.86 / 0.85. On this
 # task the larger share of the continuous agent is what breaks the lock-in.
 GOOD = 0.75
-LOCK_IN = {"partner_exploration": "none", "cycle_steps": (1000, 1000)}
+LOCK_IN = {"partner_exploration": "none", "turn_steps": (1000, 1000)}
 
 
 def train_on_the_safe_bandit(seed: int, **coordination) -> tuple[float, float]:

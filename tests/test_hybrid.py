@@ -33,7 +33,7 @@ def test_dqn_sac_learns_the_contextual_bandit():
         discrete=("dqn", {"learning_starts": 100, "target_update_interval": 100,
                           "exploration_fraction": 0.3, "train_freq": 1}),
         continuous=("sac", {"learning_starts": 100, "ent_coef": "auto_0.05"}),
-        cycle_steps=250,
+        turn_steps=250,
         seed=0,
     )
     agent.learn(3_000, eval_env=BANDIT, eval_freq=1_000, n_eval_episodes=200)
@@ -49,7 +49,7 @@ def test_ppo_ppo_learns_the_contextual_bandit():
         discrete=("ppo", {"n_steps": 128, "batch_size": 64}),
         continuous=("ppo", {"n_steps": 128, "batch_size": 64,
                             "policy_kwargs": {"log_std_init": -1.0}}),
-        cycle_steps=2048,
+        turn_steps=2048,
         seed=0,
     )
     agent.learn(12_000, eval_env=BANDIT, eval_freq=2_000, n_eval_episodes=200)
@@ -63,7 +63,7 @@ def test_ppo_ppo_learns_the_contextual_bandit():
 @pytest.mark.parametrize("env_id", ["Platform-v0", "Goal-v0"])
 @pytest.mark.parametrize(("discrete", "continuous"), PAPER_PAIRS)
 def test_every_paper_pair_trains_saves_and_loads(env_id, discrete, continuous, tmp_path):
-    agent = pamdp.HybridPolicy(env_id, FAST[discrete], FAST[continuous], cycle_steps=64, seed=1)
+    agent = pamdp.HybridPolicy(env_id, FAST[discrete], FAST[continuous], turn_steps=64, seed=1)
     agent.learn(200)
     assert 200 <= agent.num_timesteps < 200 + 64
     obs = np.stack([gym.make(env_id).reset(seed=s)[0] for s in range(5)])
@@ -81,7 +81,7 @@ def test_every_paper_pair_trains_saves_and_loads(env_id, discrete, continuous, t
 @pytest.mark.parametrize(("discrete", "continuous"), [("qrdqn", "tqc"), ("dqn", "crossq")])
 def test_sb3_contrib_algorithms_by_name(discrete, continuous):
     pytest.importorskip("sb3_contrib")
-    agent = pamdp.HybridPolicy(BANDIT, FAST[discrete], FAST[continuous], cycle_steps=30, seed=0)
+    agent = pamdp.HybridPolicy(BANDIT, FAST[discrete], FAST[continuous], turn_steps=30, seed=0)
     agent.learn(120)
     assert agent.num_timesteps == 120
 
@@ -122,7 +122,7 @@ def test_hand_over_stores_exactly_the_environment_sequence():
         lambda: StepLog(gym.make(BANDIT)),
         discrete=("dqn", {"learning_starts": 1_000}),
         continuous=("sac", {"learning_starts": 1_000}),
-        cycle_steps=turns,
+        turn_steps=turns,
         partner_exploration="both",
         seed=0,
     )
@@ -131,7 +131,7 @@ def test_hand_over_stores_exactly_the_environment_sequence():
     episodes = sum(done for *_, done in StepLog.steps)
     assert StepLog.resets == 1 + episodes, "a hand-over must never reset the environment"
 
-    d_turn, c_turn = agent.cycle_steps["discrete"], agent.cycle_steps["continuous"]
+    d_turn, c_turn = agent.turn_steps["discrete"], agent.turn_steps["continuous"]
     assert (d_turn, c_turn) == (8, 5)
     owner = [("discrete", "continuous")[(t % (d_turn + c_turn)) >= d_turn] for t in range(60)]
     layout = agent.layout
@@ -164,7 +164,7 @@ def test_exploration_and_learning_rate_schedules_run_over_the_whole_learn_call()
                           "exploration_final_eps": 0.0, "learning_starts": 10}),
         continuous=("ppo", {"n_steps": 50, "batch_size": 50, "n_epochs": 1,
                             "learning_rate": lambda progress: 1e-3 * progress}),
-        cycle_steps=(100, 100),
+        turn_steps=(100, 100),
         seed=0,
     )
 
@@ -186,14 +186,14 @@ def test_exploration_and_learning_rate_schedules_run_over_the_whole_learn_call()
 
 @pytest.mark.slow
 def test_budgets_are_pamdp_steps_of_both_agents_together():
-    agent = pamdp.HybridPolicy(BANDIT, FAST["dqn"], FAST["sac"], cycle_steps=(32, 8), seed=0)
+    agent = pamdp.HybridPolicy(BANDIT, FAST["dqn"], FAST["sac"], turn_steps=(32, 8), seed=0)
     agent.learn(200)
     assert agent.num_timesteps == 200
     assert agent.discrete_model.num_timesteps == 160
     assert agent.continuous_model.num_timesteps == 40
 
-    on_policy = pamdp.HybridPolicy(BANDIT, FAST["ppo"], FAST["ppo"], cycle_steps=100, seed=0)
-    assert on_policy.cycle_steps == {"discrete": 128, "continuous": 128}  # whole rollouts
+    on_policy = pamdp.HybridPolicy(BANDIT, FAST["ppo"], FAST["ppo"], turn_steps=100, seed=0)
+    assert on_policy.turn_steps == {"discrete": 128, "continuous": 128}  # whole rollouts
     on_policy.learn(300)
     assert 300 <= on_policy.num_timesteps < 300 + 64
 
@@ -219,7 +219,7 @@ def test_tensorboard_and_monitor_files(tmp_path):
     """Besides the evaluation log (tests/test_agent_contract.py): one TensorBoard run per agent,
     and the training episodes in the Monitor CSV, each once."""
     agent = pamdp.HybridPolicy(
-        BANDIT, FAST["dqn"], FAST["sac"], cycle_steps=50, seed=0,
+        BANDIT, FAST["dqn"], FAST["sac"], turn_steps=50, seed=0,
         tensorboard_log=str(tmp_path / "tb"), monitor_dir=str(tmp_path / "monitor"),
     )
     agent.learn(300, eval_env=BANDIT, eval_freq=100, n_eval_episodes=4,
@@ -276,18 +276,28 @@ def test_learn_refuses_a_budget_that_is_not_a_positive_integer(budget):
 
 
 @pytest.mark.parametrize(
-    ("cycle_steps", "turns"),
+    ("turn_steps", "turns"),
     [(np.int64(100), (100, 100)), ((np.int64(20), 40), (20, 40)), ([32, 60.0], (32, 60))],
 )
-def test_cycle_steps_take_any_whole_numbers(cycle_steps, turns):
-    agent = pamdp.HybridPolicy(BANDIT, FAST["dqn"], FAST["sac"], cycle_steps=cycle_steps)
-    assert tuple(agent.cycle_steps.values()) == turns
+def test_turn_steps_take_any_whole_numbers(turn_steps, turns):
+    agent = pamdp.HybridPolicy(BANDIT, FAST["dqn"], FAST["sac"], turn_steps=turn_steps)
+    assert tuple(agent.turn_steps.values()) == turns
 
 
-@pytest.mark.parametrize("cycle_steps", [1.5, "ab", True, (True, 10), (10,), (1, 2, 3), 0, {}])
-def test_bad_cycle_steps_are_refused_clearly(cycle_steps):
-    with pytest.raises(ValueError, match=r"cycle_steps must be a positive integer or a pair"):
-        pamdp.HybridPolicy(BANDIT, FAST["dqn"], FAST["sac"], cycle_steps=cycle_steps)
+@pytest.mark.parametrize("turn_steps", [1.5, "ab", True, (True, 10), (10,), (1, 2, 3), 0, {}])
+def test_bad_turn_steps_are_refused_clearly(turn_steps):
+    with pytest.raises(ValueError, match=r"turn_steps must be a positive integer or a pair"):
+        pamdp.HybridPolicy(BANDIT, FAST["dqn"], FAST["sac"], turn_steps=turn_steps)
+
+
+def test_cycle_steps_is_the_deprecated_name_of_turn_steps():
+    with pytest.warns(DeprecationWarning, match=r"cycle_steps=...\) is now turn_steps"):
+        agent = pamdp.HybridPolicy(BANDIT, FAST["dqn"], FAST["sac"], cycle_steps=(20, 40))
+    assert agent.turn_steps == {"discrete": 20, "continuous": 40}
+    with pytest.warns(DeprecationWarning, match="HybridPolicy.cycle_steps is now turn_steps"):
+        assert agent.cycle_steps == agent.turn_steps
+    with pytest.raises(TypeError, match="Give turn_steps only"):
+        pamdp.HybridPolicy(BANDIT, FAST["dqn"], FAST["sac"], turn_steps=8, cycle_steps=8)
 
 
 @pytest.fixture
@@ -324,14 +334,25 @@ def _swap(members):
     )
 
 
+@pytest.mark.parametrize("env", [None, BANDIT], ids=["no-env", "env"])
+def test_a_checkpoint_written_before_the_rename_loads(checkpoint, tmp_path, env):
+    def older(meta):
+        meta["cycle_steps"] = [24, 48]  # what pamdp 0.1 wrote
+        del meta["turn_steps"]
+        return meta
+
+    old = _rewrite(checkpoint, tmp_path / "old.zip", older)
+    assert pamdp.HybridPolicy.load(old, env=env).turn_steps == {"discrete": 24, "continuous": 48}
+
+
 @pytest.mark.parametrize(
     ("edit_meta", "edit_blobs", "message"),
     [
         (lambda m: _without(m, "include_action"), None, "the key 'include_action' is missing"),
         (lambda m: [m], None, "must be a JSON object, got a list"),
         (lambda m: {**m, "layout": []}, None, "'layout' must be a JSON object, got a list"),
-        (lambda m: {**m, "cycle_steps": "ab"}, None, "'cycle_steps' must be a list"),
-        (lambda m: {**m, "cycle_steps": [5]}, None, "cycle_steps must be two positive"),
+        (lambda m: {**m, "turn_steps": "ab"}, None, "'turn_steps' must be a list"),
+        (lambda m: {**m, "turn_steps": [5]}, None, "turn_steps must be two positive"),
         (lambda m: {**m, "partner_epsilon": 2}, None, "partner_epsilon must be a probability"),
         (lambda m: {**m, "discrete": {**m["discrete"], "class": "os:path"}}, None,
          "'os:path', which is not an SB3 algorithm class"),
@@ -366,7 +387,7 @@ def test_hundreds_of_turns_do_not_pile_up_callbacks():
         BANDIT,
         discrete=("dqn", {"learning_starts": 10_000, "train_freq": 1}),
         continuous=("sac", {"learning_starts": 10_000}),
-        cycle_steps=1,
+        turn_steps=1,
         seed=0,
     )
     agent.learn(1_200, eval_env=BANDIT, eval_freq=600, n_eval_episodes=1)  # 600 cycles

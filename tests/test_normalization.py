@@ -66,7 +66,7 @@ def test_each_view_counts_only_its_own_steps_with_its_own_gamma():
         lambda: env,
         discrete=("dqn", {**NO_TRAINING, "gamma": gammas["discrete"]}),
         continuous=("sac", {**NO_TRAINING, "gamma": gammas["continuous"]}),
-        cycle_steps=turns,
+        turn_steps=turns,
         normalize=True,
         seed=0,
     )
@@ -158,7 +158,7 @@ def learned_rewards(reward: float, **options: Any) -> dict[str, np.ndarray]:
         lambda: ConstantRewardPamdp(reward=reward, length=5),
         discrete=("ppo", {**SMALL_PPO, "gamma": 0.9}),
         continuous=("ppo", SMALL_PPO),
-        cycle_steps=(16, 24),
+        turn_steps=(16, 24),
         seed=0,
         **options,
     )

@@ -161,7 +161,7 @@ FAST = {"learning_starts": 50, "buffer_size": 5_000}
 def test_hybrid_policy_trains_on_a_one_of_env(how: str) -> None:
     env_id = one_of_id("PamdpBandit-v0")
     env = {"id": env_id, "instance": gym.make(env_id), "factory": lambda: gym.make(env_id)}[how]
-    agent = pamdp.HybridPolicy(env, ("dqn", FAST), ("sac", FAST), cycle_steps=30, seed=0)
+    agent = pamdp.HybridPolicy(env, ("dqn", FAST), ("sac", FAST), turn_steps=30, seed=0)
     assert agent.action_space == gym.make("PamdpBandit-v0").action_space
     agent.learn(120)
     evaluation = agent.evaluate_episodes(env_id, n_episodes=3, seed=0)

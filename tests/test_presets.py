@@ -71,19 +71,19 @@ def test_pair_blocks_merge_over_the_default_block(tmp_path):
     path.write_text(
         yaml.safe_dump(
             {
-                "default": {"hybrid": {"partner_epsilon": 0.1, "cycle_steps": [8, 16]},
+                "default": {"hybrid": {"partner_epsilon": 0.1, "turn_steps": [8, 16]},
                             "continuous": {"gamma": 0.9}},
-                "dqn-sac": {"n_timesteps": 500, "hybrid": {"cycle_steps": [4, 4]},
+                "dqn-sac": {"n_timesteps": 500, "hybrid": {"turn_steps": [4, 4]},
                             "continuous": {"batch_size": 32}},
             }
         )
     )
     preset = load_preset("Mine-v0", "dqn-sac", path=path)
-    assert preset.hybrid == {"partner_epsilon": 0.1, "cycle_steps": [4, 4]}
+    assert preset.hybrid == {"partner_epsilon": 0.1, "turn_steps": [4, 4]}
     assert preset.continuous == {"gamma": 0.9, "batch_size": 32}
     assert preset.n_timesteps == 500 and preset.tuned_pair
     kwargs = preset.policy_kwargs()
-    assert kwargs["cycle_steps"] == (4, 4)
+    assert kwargs["turn_steps"] == (4, 4)
     assert kwargs["continuous"] == ("sac", {"gamma": 0.9, "batch_size": 32})
     replaced = preset.policy_kwargs(continuous={"batch_size": 8, "train_freq": [2, "step"]})
     assert replaced["continuous"] == ("sac", {"gamma": 0.9, "batch_size": 8,
@@ -91,7 +91,7 @@ def test_pair_blocks_merge_over_the_default_block(tmp_path):
     assert replaced["discrete"] == kwargs["discrete"] == ("dqn", {})
 
     other = load_preset("Mine-v0", "ppo-td3", path=path)
-    assert not other.tuned_pair and other.hybrid["cycle_steps"] == [8, 16]
+    assert not other.tuned_pair and other.hybrid["turn_steps"] == [8, 16]
 
 
 def test_experimental_blocks_are_apart_from_the_tuned_ones(tmp_path):
@@ -131,7 +131,7 @@ def test_every_environment_names_its_default_pair():
 
 def test_paper_and_none_presets():
     paper = load_preset("Anything-v0", "dqn-sac", "paper")
-    assert paper.hybrid == {"partner_exploration": "both", "cycle_steps": 2048}
+    assert paper.hybrid == {"partner_exploration": "both", "turn_steps": 2048}
     assert paper.discrete == paper.continuous == {}
     none = load_preset("Anything-v0", "dqn-sac", "none")
     assert none.policy_kwargs() == {"discrete": ("dqn", {}), "continuous": ("sac", {})}
@@ -151,6 +151,14 @@ def test_the_goal_presets_learn_as_the_published_agents(pair):
     assert preset.policy_kwargs()["reward_scale"] == 0.02
 
 
+def test_a_preset_file_may_still_say_cycle_steps(tmp_path):
+    path = tmp_path / "Old-v0.yaml"
+    path.write_text("ppo-sac: {hybrid: {cycle_steps: [8, 16]}}\n")
+    with pytest.warns(DeprecationWarning, match="hybrid.cycle_steps is now hybrid.turn_steps"):
+        preset = load_preset("Old-v0", "ppo-sac", path=path)
+    assert preset.policy_kwargs()["turn_steps"] == (8, 16)
+
+
 @pytest.mark.parametrize(
     ("content", "message"),
     [
@@ -165,6 +173,7 @@ def test_the_goal_presets_learn_as_the_published_agents(pair):
         ("default_pair: ppo_sac", "default_pair: A pair is written"),
         ("experimental: [1]", "experimental: must map pair names"),
         ("experimental: {ppo-sac: {hybird: {}}}", "block 'experimental.ppo-sac': unknown key"),
+        ("ppo-sac: {hybrid: {turn_steps: 8, cycle_steps: 8}}", "deprecated name cycle_steps"),
     ],
 )
 def test_malformed_preset_files_are_refused_naming_the_file(tmp_path, content, message):
@@ -206,7 +215,7 @@ def test_the_runner_fills_in_the_preset_and_explicit_settings_win():
     preset = load_preset("Goal-v0", "dqn-sac")
     assert resolved.env.wrapper == preset.env_wrapper
     assert resolved.total_timesteps == preset.n_timesteps
-    assert resolved.cycle_steps == preset.hybrid["cycle_steps"]
+    assert resolved.turn_steps == preset.hybrid["turn_steps"]
     assert resolved.reward_scale == preset.hybrid["reward_scale"] == 0.02
     assert dict(resolved.continuous.kwargs) == {
         k: v for k, v in preset.continuous.items() if k != "policy_kwargs"
@@ -227,7 +236,7 @@ def test_the_runner_fills_in_the_preset_and_explicit_settings_win():
     assert explicit.reward_scale == 1.0
     assert explicit.continuous.kwargs.learning_rate == 0.01
     assert list(explicit.continuous.kwargs.policy_kwargs.net_arch) == [8]
-    assert explicit.cycle_steps == preset.hybrid["cycle_steps"]  # left null: the preset's
+    assert explicit.turn_steps == preset.hybrid["turn_steps"]  # left null: the preset's
 
 
 def test_the_runner_takes_a_preset_file_such_as_a_studys_best_yaml(tmp_path):
@@ -250,7 +259,7 @@ def test_the_runner_takes_a_preset_file_such_as_a_studys_best_yaml(tmp_path):
 def test_preset_none_and_baselines_use_the_default_budget():
     none = config.apply_preset(compose_train("preset=none"))
     assert none.total_timesteps == config.DEFAULT_TIMESTEPS
-    assert none.cycle_steps is None and dict(none.continuous.kwargs) == {}
+    assert none.turn_steps is None and dict(none.continuous.kwargs) == {}
     baseline = config.apply_preset(compose_train("algo=mpdqn"))
     assert baseline.total_timesteps == config.DEFAULT_TIMESTEPS
 
@@ -310,10 +319,10 @@ def test_tune_trains_in_the_wrapped_environment(tmp_path: Path):
 
 def test_a_preset_may_set_n_envs_and_the_command_line_still_wins(tmp_path, monkeypatch):
     path = tmp_path / "Platform-v0.yaml"
-    path.write_text("ppo-sac: {n_timesteps: 64, hybrid: {n_envs: 2, cycle_steps: [8, 8]}}\n")
+    path.write_text("ppo-sac: {n_timesteps: 64, hybrid: {n_envs: 2, turn_steps: [8, 8]}}\n")
     monkeypatch.setattr("pamdp.presets.preset_file", lambda env_id: path)
     resolved = config.apply_preset(compose_train())
-    assert resolved.n_envs == 2 and list(resolved.cycle_steps) == [8, 8]
+    assert resolved.n_envs == 2 and list(resolved.turn_steps) == [8, 8]
     assert config.apply_preset(compose_train("n_envs=1")).n_envs == 1
     path.write_text("ppo-sac: {hybrid: {seed: 3}}\n")
     with pytest.raises(config.ConfigError, match=r"sets hybrid\.seed, which pamdp train does not"):
@@ -328,7 +337,7 @@ def test_a_schedule_written_lin_decays_over_the_whole_learn_call():
                                            "batch_size": 32})),
         continuous=(continuous, sb3_arguments({"learning_rate": "lin_2e-3",
                                                "learning_starts": 10})),
-        cycle_steps=32,
+        turn_steps=32,
         seed=0,
     )
     ppo, sac = agent.discrete_model, agent.continuous_model

@@ -431,7 +431,7 @@ def test_the_experiments_compose(experiment: str) -> None:
     assert cfg.name == experiment
     if experiment.startswith("paper_"):
         assert cfg.preset == "paper" and cfg.partner_exploration == "both"
-        assert cfg.cycle_steps == 2048 and dict(cfg.continuous.kwargs) == {}
+        assert cfg.turn_steps == 2048 and dict(cfg.continuous.kwargs) == {}
         assert cfg.total_timesteps == 1_000_000
         assert cfg.env.id == {"paper_platform": "Platform-v0", "paper_goal": "Goal-v0"}[experiment]
         assert dict(grid) == {

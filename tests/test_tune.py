@@ -50,7 +50,7 @@ FAST_PRESET = """\
 default:
   hybrid: {partner_exploration: discrete}
 ppo-ppo:
-  hybrid: {cycle_steps: [512, 1024], partner_epsilon: 0.1}
+  hybrid: {turn_steps: [512, 1024], partner_epsilon: 0.1}
   discrete: {n_steps: 64, batch_size: 32, ent_coef: 0.0}
   continuous: {n_steps: 64, batch_size: 32}
 """
@@ -114,8 +114,8 @@ def test_hybrid_space_and_pair_names_do_not_collide() -> None:
         trial = study.ask()
         hyper = T.sample_hyperparams(trial, "ppo-ppo")  # same algorithm twice: no clash
         hybrid = hyper["hybrid"]
-        d, c = hybrid["cycle_steps"]
-        assert isinstance(hybrid["cycle_steps"], list)
+        d, c = hybrid["turn_steps"]
+        assert isinstance(hybrid["turn_steps"], list)
         assert d in (512, 1024, 2048) and c // d in (1, 2, 3) and c % d == 0
         assert hybrid["partner_exploration"] in ("discrete", "both")
         assert 0.0 <= hybrid["partner_epsilon"] <= 0.3
@@ -164,8 +164,8 @@ def test_study_in_journal_file_resumes_and_writes_a_trainable_preset(tmp_path: P
     entry = preset_block["dqn-sac"]
     assert list(entry) == ["n_timesteps", "hybrid", "discrete", "continuous"]
     assert entry["n_timesteps"] == 300
-    assert list(entry["hybrid"]) == ["cycle_steps", "partner_exploration", "partner_epsilon"]
-    assert re.search(r"^    cycle_steps: \[\d+, \d+\]$", text, re.M)
+    assert list(entry["hybrid"]) == ["turn_steps", "partner_exploration", "partner_epsilon"]
+    assert re.search(r"^    turn_steps: \[\d+, \d+\]$", text, re.M)
     assert re.search(r"^      net_arch: \[\d+, \d+\]$", text, re.M)
     assert entry["discrete"]["learning_rate"] == sampled.params["discrete.learning_rate"]
     # The preset trains as it is.
@@ -417,7 +417,7 @@ def test_a_study_from_before_the_aggregate_resumes_as_the_mean(tmp_path: Path) -
 def test_preset_values_map_onto_the_search_space(monkeypatch: pytest.MonkeyPatch) -> None:
     """Platform's dqn-sac block (an experimental one: the pair has no tuned block) lies inside
     the space: its parameters rebuild it exactly, also where two parameters make one kwarg
-    (cycle_steps, DQN's gradient_steps)."""
+    (turn_steps, DQN's gradient_steps)."""
     monkeypatch.setattr(preset, "preset_file", preset_file)  # the packaged presets
     hyper, source = preset.preset_hyperparams("Platform-v0", "dqn-sac")
     assert source == "Platform-v0.yaml, experimental block dqn-sac"

@@ -32,6 +32,7 @@ from __future__ import annotations
 import copy
 import importlib
 import math
+import warnings
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from importlib import resources
@@ -56,7 +57,7 @@ FILE_KEYS = ("default_pair", "experimental")
 #: The pair ``pamdp train`` trains on an environment whose preset file names none.
 DEFAULT_PAIR = "ppo-sac"
 _PAPER: dict[str, Any] = {
-    "hybrid": {"partner_exploration": "both", "cycle_steps": 2048},
+    "hybrid": {"partner_exploration": "both", "turn_steps": 2048},
 }
 
 
@@ -105,7 +106,7 @@ class Preset:
         :param continuous: likewise for the continuous agent.
         """
         names = self.algorithms
-        kwargs = {k: _tuples(v) if k == "cycle_steps" else v for k, v in self.hybrid.items()}
+        kwargs = {k: _tuples(v) if k == "turn_steps" else v for k, v in self.hybrid.items()}
         for name, role, extra in zip(names, ("discrete", "continuous"), (discrete, continuous)):
             merged = {**getattr(self, role), **(extra or {})}
             kwargs[role] = (name, sb3_arguments(merged))
@@ -249,6 +250,14 @@ def _check_block(path: Path, pair: str, block: Any) -> None:
     for key in ("hybrid", "discrete", "continuous"):
         if not isinstance(block.get(key, {}), dict):
             raise ValueError(f"{where}: {key} must be a mapping of keyword arguments.")
+    hybrid = block.get("hybrid") or {}
+    if "cycle_steps" in hybrid:
+        if "turn_steps" in hybrid:
+            raise ValueError(f"{where}: hybrid sets turn_steps and its deprecated name "
+                             "cycle_steps; keep turn_steps.")
+        warnings.warn(f"{where}: hybrid.cycle_steps is now hybrid.turn_steps.",
+                      DeprecationWarning, stacklevel=2)
+        hybrid["turn_steps"] = hybrid.pop("cycle_steps")
     if block.get("n_timesteps") is not None:
         try:  # 1e5 in a file is a float; the budget goes on as an int
             block["n_timesteps"] = positive_int("n_timesteps", block["n_timesteps"])

@@ -15,7 +15,7 @@ import json
 import os
 import zipfile
 from collections.abc import Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -156,6 +156,8 @@ class CheckpointFormat:
     :param version: the ``format`` this version of pamdp writes and reads; raise it when the
         layout changes.
     :param schema: what the metadata must hold (:func:`check_meta`).
+    :param renamed: metadata keys renamed within this format, ``{old: new}``: a checkpoint
+        written under the old name loads as if written under the new one.
     """
 
     kind: str
@@ -163,6 +165,7 @@ class CheckpointFormat:
     members: tuple[str, ...]
     version: int
     schema: dict[str, Schema]
+    renamed: Mapping[str, str] = field(default_factory=dict)
 
 
 def save_to_zip_file(
@@ -215,6 +218,10 @@ def load_from_zip_file(
             f"{path} has checkpoint format {meta.get('format')!r}; this version of pamdp reads "
             f"format {fmt.version}."
         )
+    if isinstance(meta, dict):
+        for old, new in fmt.renamed.items():
+            if old in meta and new not in meta:
+                meta[new] = meta.pop(old)
     return check_meta(meta, fmt.schema, f"{path} ({fmt.meta_name})"), blobs
 
 

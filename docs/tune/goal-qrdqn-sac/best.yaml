@@ -4,7 +4,7 @@ qrdqn-sac:
   n_timesteps: 40000
   env_wrapper: pamdp.wrappers.goal_features:scaled_goal_features
   hybrid:
-    cycle_steps: [1024, 2048]
+    turn_steps: [1024, 2048]
     partner_exploration: both
     partner_epsilon: 0.3
     reward_scale: 0.02

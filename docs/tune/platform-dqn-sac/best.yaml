@@ -3,7 +3,7 @@
 dqn-sac:
   n_timesteps: 30000
   hybrid:
-    cycle_steps: [1024, 2048]
+    turn_steps: [1024, 2048]
     partner_exploration: both
     partner_epsilon: 0.3
   discrete:

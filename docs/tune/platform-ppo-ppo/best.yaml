@@ -3,7 +3,7 @@
 ppo-ppo:
   n_timesteps: 60000
   hybrid:
-    cycle_steps: [1024, 2048]
+    turn_steps: [1024, 2048]
     partner_exploration: both
     partner_epsilon: 0.25
   discrete:

@@ -3,7 +3,7 @@
 ppo-sac:
   n_timesteps: 20000
   hybrid:
-    cycle_steps: [512, 1536]
+    turn_steps: [512, 1536]
     partner_exploration: discrete
     partner_epsilon: 0.3
   discrete:

@@ -63,9 +63,9 @@ def make_hybrid(ctx: AgentContext) -> Agent:
     }
     if ctx.checkpoint is not None:
         return HybridPolicy.load(ctx.checkpoint, env=ctx.env, monitor_dir=ctx.monitor_dir, **common)
-    cycle_steps = cfg.cycle_steps
-    if cycle_steps is not None and not isinstance(cycle_steps, int):
-        cycle_steps = tuple(cycle_steps)
+    turn_steps = cfg.turn_steps
+    if turn_steps is not None and not isinstance(turn_steps, int):
+        turn_steps = tuple(turn_steps)
     coordination = {
         key: OmegaConf.to_container(cfg[key]) if OmegaConf.is_config(cfg[key]) else cfg[key]
         for key in ("partner_exploration", "partner_epsilon", "reward_scale", "normalize")
@@ -75,7 +75,7 @@ def make_hybrid(ctx: AgentContext) -> Agent:
         ctx.env,
         discrete=(cfg.discrete.name, sb3_kwargs(cfg.discrete.kwargs)),
         continuous=(cfg.continuous.name, sb3_kwargs(cfg.continuous.kwargs)),
-        cycle_steps=cycle_steps,
+        turn_steps=turn_steps,
         include_action=cfg.include_action,
         monitor_dir=ctx.monitor_dir,
         **coordination,

@@ -63,7 +63,7 @@ class TrainConfig:
     preset: str = MISSING
     seed: int = MISSING
     total_timesteps: int | None = None
-    cycle_steps: Any = None
+    turn_steps: Any = None
     partner_exploration: str | None = None
     partner_epsilon: Any = None
     reward_scale: float | None = None
@@ -93,7 +93,7 @@ def sb3_kwargs(node: Any) -> dict[str, Any]:
 DEFAULT_TIMESTEPS = 100_000
 #: The :class:`pamdp.HybridPolicy` options a preset may set (each a top-level key here).
 PRESET_OPTIONS = (
-    "cycle_steps", "partner_exploration", "partner_epsilon", "reward_scale", "normalize", "n_envs"
+    "turn_steps", "partner_exploration", "partner_epsilon", "reward_scale", "normalize", "n_envs"
 )
 
 
@@ -102,7 +102,7 @@ def apply_preset(cfg: DictConfig) -> DictConfig:
 
     What the command line or the YAML sets explicitly wins: the preset only fills
     ``discrete.kwargs`` and ``continuous.kwargs`` (merged key by key under the given ones),
-    the pairing keys left ``null`` (``cycle_steps``, ``partner_exploration``,
+    the pairing keys left ``null`` (``turn_steps``, ``partner_exploration``,
     ``partner_epsilon``, ``reward_scale``, ``normalize``, ``n_envs``), ``env.wrapper`` and
     ``total_timesteps``. Methods other than the hybrid pair have no presets; for them only the
     defaults of the budget and ``n_envs`` apply.
@@ -167,7 +167,7 @@ def check_config(cfg: DictConfig) -> None:
             raise ConfigError(str(e)) from None
     if cfg.seed < 0:
         raise ConfigError(f"seed must be a non-negative integer, got {cfg.seed}.")
-    steps = cfg.cycle_steps
+    steps = cfg.turn_steps
     pair = OmegaConf.to_container(steps) if OmegaConf.is_list(steps) else None
     valid = (
         steps is None
@@ -180,7 +180,7 @@ def check_config(cfg: DictConfig) -> None:
     )
     if not valid:
         raise ConfigError(
-            "cycle_steps must be null, a positive integer or a pair [discrete, continuous] of "
+            "turn_steps must be null, a positive integer or a pair [discrete, continuous] of "
             f"positive integers, got {OmegaConf.to_container(steps) if pair else steps!r}."
         )
     if cfg.normalize is not None:

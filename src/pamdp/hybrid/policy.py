@@ -8,6 +8,7 @@ import io
 import math
 import os
 import sys
+import warnings
 from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
 from typing import Any, Literal
@@ -72,7 +73,7 @@ _META_SCHEMA = {
     "include_action": bool,
     "partner_exploration": str,
     "partner_epsilon": (float, str),
-    "cycle_steps": [int],
+    "turn_steps": [int],
     "layout": LAYOUT_SCHEMA,
     "observation_shape": [int],
     "discrete": {"name": str, "class": str},
@@ -80,7 +81,8 @@ _META_SCHEMA = {
 }
 #: A checkpoint: ``hybrid.json`` and each agent's own SB3 archive.
 CHECKPOINT = CheckpointFormat(
-    "HybridPolicy", "hybrid.json", tuple(f"{role}.zip" for role in _ROLES), 2, _META_SCHEMA
+    "HybridPolicy", "hybrid.json", tuple(f"{role}.zip" for role in _ROLES), 2, _META_SCHEMA,
+    renamed={"cycle_steps": "turn_steps"},  # before pamdp 0.2
 )
 
 
@@ -106,7 +108,7 @@ class HybridPolicy(PamdpAgent):
         ``"ppo"``, ``"a2c"``, ``"tqc"``, ``"crossq"``).
     :param n_envs: number of environment copies stepped in parallel.
     :param vec_env_cls: ``DummyVecEnv`` (default) or ``SubprocVecEnv``.
-    :param cycle_steps: PAMDP steps each agent takes per turn: one number for both or
+    :param turn_steps: PAMDP steps each agent takes per turn: one number for both or
         ``(discrete, continuous)``; their ratio is the split of the budget. Turns are rounded
         up to whole rollouts (``n_steps · n_envs`` on-policy, ``train_freq · n_envs``
         off-policy), so that no turn overshoots. Default: about (1000, 2000).
@@ -152,6 +154,7 @@ class HybridPolicy(PamdpAgent):
         ``discrete_<ALGO>`` and ``continuous_<ALGO>``.
     :param monitor_dir: directory for SB3 ``Monitor`` CSVs of the PAMDP training episodes.
     :param verbose: SB3 verbosity of both agents.
+    :param cycle_steps: deprecated name of ``turn_steps``.
 
     Example::
 
@@ -173,7 +176,7 @@ class HybridPolicy(PamdpAgent):
         *,
         n_envs: int = 1,
         vec_env_cls: type[DummyVecEnv] | type[SubprocVecEnv] | None = None,
-        cycle_steps: int | tuple[int, int] | None = None,
+        turn_steps: int | tuple[int, int] | None = None,
         include_action: bool = True,
         partner_exploration: PartnerExploration = "discrete",
         partner_epsilon: float | str = 0.0,
@@ -184,7 +187,9 @@ class HybridPolicy(PamdpAgent):
         tensorboard_log: str | None = None,
         monitor_dir: str | None = None,
         verbose: int = 0,
+        cycle_steps: int | tuple[int, int] | None = None,
     ) -> None:
+        turn_steps = _renamed_turn_steps(turn_steps, cycle_steps)
         classes = {
             "discrete": resolve_algorithm(discrete, "discrete"),
             "continuous": resolve_algorithm(continuous, "continuous"),
@@ -208,10 +213,17 @@ class HybridPolicy(PamdpAgent):
             self.algorithm_kwargs[role] = kwargs
             self.models[role] = _build_model(cls, kwargs, self._learning_env(role), role, seed,
                                              device)
-        self.cycle_steps = self._turn_lengths(cycle_steps)
+        self.turn_steps = self._turn_lengths(turn_steps)
         #: ``(timesteps, Evaluation)`` of the periodic evaluations of the last ``learn`` call.
         self.eval_history: list[tuple[int, Evaluation]] = []
         self._connect_models()
+
+    @property
+    def cycle_steps(self) -> dict[Role, int]:
+        """Deprecated name of :attr:`turn_steps`."""
+        warnings.warn("HybridPolicy.cycle_steps is now turn_steps.", DeprecationWarning,
+                      stacklevel=2)
+        return self.turn_steps
 
     # --- construction helpers -------------------------------------------------------------
     def _connect_envs(self, venv: VecEnv) -> None:
@@ -271,21 +283,21 @@ class HybridPolicy(PamdpAgent):
             if normalizer is not None:
                 normalizer.gamma = model.gamma  # the view's return is discounted as its agent's
 
-    def _turn_lengths(self, cycle_steps: int | tuple[int, int] | None) -> dict[Role, int]:
+    def _turn_lengths(self, turn_steps: int | tuple[int, int] | None) -> dict[Role, int]:
         wanted = DEFAULT_TURN_STEPS
-        if cycle_steps is not None:
-            sequence = isinstance(cycle_steps, Sequence | np.ndarray) and not isinstance(
-                cycle_steps, str
+        if turn_steps is not None:
+            sequence = isinstance(turn_steps, Sequence | np.ndarray) and not isinstance(
+                turn_steps, str
             )
-            pair = list(cycle_steps) if sequence else [cycle_steps, cycle_steps]
+            pair = list(turn_steps) if sequence else [turn_steps, turn_steps]
             try:
                 if len(pair) != 2:
                     raise ValueError
-                wanted = tuple(positive_int("cycle_steps", steps) for steps in pair)
+                wanted = tuple(positive_int("turn_steps", steps) for steps in pair)
             except ValueError:
                 raise ValueError(
-                    "cycle_steps must be a positive integer or a pair (discrete, continuous) of "
-                    f"positive integers, got {cycle_steps!r}."
+                    "turn_steps must be a positive integer or a pair (discrete, continuous) of "
+                    f"positive integers, got {turn_steps!r}."
                 ) from None
         turns = {}
         for role, steps in zip(_ROLES, wanted):
@@ -342,9 +354,9 @@ class HybridPolicy(PamdpAgent):
         total_timesteps = positive_int("total_timesteps", total_timesteps)
         start = self.num_timesteps
         end = start + total_timesteps
-        per_cycle = sum(self.cycle_steps.values())
+        per_cycle = sum(self.turn_steps.values())
         for role, model in self.models.items():
-            share = total_timesteps * self.cycle_steps[role] / per_cycle
+            share = total_timesteps * self.turn_steps[role] / per_cycle
             _use_whole_run_progress(model, model.num_timesteps + share)
         evaluator = None
         if eval_env is not None:
@@ -369,7 +381,7 @@ class HybridPolicy(PamdpAgent):
                         break
                     self._hand_over(role)
                     self.models[role].learn(
-                        min(self.cycle_steps[role], remaining),
+                        min(self.turn_steps[role], remaining),
                         callback=callbacks[role],
                         reset_num_timesteps=False,
                         tb_log_name=f"{role}_{type(self.models[role]).__name__}",
@@ -440,7 +452,7 @@ class HybridPolicy(PamdpAgent):
                 "settings": self.normalize.to_meta(),
                 **{role: self.statistics[role].to_meta() for role in _ROLES},
             },
-            "cycle_steps": [self.cycle_steps[r] for r in _ROLES],
+            "turn_steps": [self.turn_steps[r] for r in _ROLES],
             "layout": layout_to_meta(self.layout),
             "observation_shape": list(self.observation_space.shape),
         }
@@ -488,9 +500,9 @@ class HybridPolicy(PamdpAgent):
             self.normalize, self.statistics = _normalization_from_meta(
                 meta.get("normalization"), int(np.prod(meta["observation_shape"]))
             )
-            if len(meta["cycle_steps"]) != 2 or min(meta["cycle_steps"]) < 1:
-                raise ValueError(f"cycle_steps must be two positive integers, got "
-                                 f"{meta['cycle_steps']}.")
+            if len(meta["turn_steps"]) != 2 or min(meta["turn_steps"]) < 1:
+                raise ValueError(f"turn_steps must be two positive integers, got "
+                                 f"{meta['turn_steps']}.")
         except ValueError as e:
             raise ValueError(f"{source} is not valid pamdp checkpoint metadata: {e}") from e
         self.seed, self.verbose, self.tensorboard_log = seed, verbose, tensorboard_log
@@ -531,10 +543,10 @@ class HybridPolicy(PamdpAgent):
                 ) from e
         _check_roles(path, meta, saved_layout, self.models)
         if env is not None:
-            self.cycle_steps = self._turn_lengths(tuple(meta["cycle_steps"]))
+            self.turn_steps = self._turn_lengths(tuple(meta["turn_steps"]))
             self._connect_models()
         else:
-            self.cycle_steps = dict(zip(_ROLES, meta["cycle_steps"]))
+            self.turn_steps = dict(zip(_ROLES, meta["turn_steps"]))
             self.observation_space = self.models["discrete"].observation_space
         return self
 
@@ -575,6 +587,16 @@ class _TurnCallback(BaseCallback):
             self.evaluator.maybe_evaluate()
             return not self.evaluator.stopped
         return True
+
+
+def _renamed_turn_steps(turn_steps: Any, cycle_steps: Any) -> Any:
+    if cycle_steps is None:
+        return turn_steps
+    if turn_steps is not None:
+        raise TypeError("Give turn_steps only; cycle_steps is its deprecated name.")
+    warnings.warn("HybridPolicy(cycle_steps=...) is now turn_steps=...", DeprecationWarning,
+                  stacklevel=3)
+    return cycle_steps
 
 
 def _check_partner_exploration(value: Any) -> PartnerExploration:

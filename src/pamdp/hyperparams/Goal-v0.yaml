@@ -9,13 +9,13 @@ default:
   hybrid:
     partner_exploration: discrete
     partner_epsilon: 0.1
-    cycle_steps: [512, 1024]
+    turn_steps: [512, 1024]
     reward_scale: 0.02
 # dqn-sac: the best trial of the pamdp tune study docs/tune/goal-dqn-sac/, trained for 150,000 steps.
 dqn-sac:
   n_timesteps: 150000
   hybrid:
-    cycle_steps: [2048, 2048]
+    turn_steps: [2048, 2048]
     partner_exploration: both
     partner_epsilon: 0.3
   discrete:

@@ -5,7 +5,7 @@ default:
   hybrid:
     partner_exploration: discrete
     partner_epsilon: 0.1
-    cycle_steps: [512, 1024]
+    turn_steps: [512, 1024]
 # ppo-sac: hand-set (SAC's entropy coefficient starts at 0.05: a whole episode returns at most 1).
 ppo-sac:
   n_timesteps: 45000
@@ -23,7 +23,7 @@ experimental:
   dqn-sac:
     n_timesteps: 30000
     hybrid:
-      cycle_steps: [1024, 2048]
+      turn_steps: [1024, 2048]
       partner_exploration: both
       partner_epsilon: 0.3
     discrete:
@@ -55,7 +55,7 @@ experimental:
   ppo-ppo:
     n_timesteps: 60000
     hybrid:
-      cycle_steps: [1024, 2048]
+      turn_steps: [1024, 2048]
       partner_exploration: both
       partner_epsilon: 0.25
     discrete:

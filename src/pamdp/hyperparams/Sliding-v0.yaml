@@ -6,7 +6,7 @@ default:
   hybrid:
     partner_exploration: discrete
     partner_epsilon: 0.1
-    cycle_steps: [512, 1024]
+    turn_steps: [512, 1024]
 experimental:
   # ppo-sac: hand-set, Platform's ppo-sac block.
   ppo-sac:

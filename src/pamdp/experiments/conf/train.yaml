@@ -36,7 +36,7 @@ total_timesteps: null
 # PAMDP steps per agent turn: null (the preset's, else about 1000, rounded up to whole
 # on-policy rollouts), one integer for both, or [discrete, continuous]; the ratio is how the
 # budget is split.
-cycle_steps: null
+turn_steps: null
 # Which partner explores while the other agent learns: discrete (the default), both (the
 # paper's protocol) or none (both greedy). null: the preset's.
 partner_exploration: null

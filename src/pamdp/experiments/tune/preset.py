@@ -198,7 +198,7 @@ def _closest(
     """The parameters whose kwargs equal the target's on the most keys, and those kwargs.
 
     Parameters that share a kwarg (DQN's ``gradient_steps = train_freq // subsample_steps``,
-    the pair's ``cycle_steps``) are searched together, every combination of their candidates;
+    the pair's ``turn_steps``) are searched together, every combination of their candidates;
     the others one at a time.
     """
 

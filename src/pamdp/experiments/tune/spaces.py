@@ -195,7 +195,7 @@ def sample_hybrid(trial: BaseTrial, prefix: str = "hybrid") -> dict[str, Any]:
 
     ``{prefix}.discrete_turn`` is the discrete agent's turn (PAMDP steps) and
     ``{prefix}.continuous_share`` the continuous agent's turn as a multiple of it, together
-    ``cycle_steps``; ``{prefix}.partner_exploration`` and ``{prefix}.partner_epsilon`` are
+    ``turn_steps``; ``{prefix}.partner_exploration`` and ``{prefix}.partner_epsilon`` are
     passed through.
     """
     discrete_turn = trial.suggest_categorical(f"{prefix}.discrete_turn", [512, 1024, 2048])
@@ -203,7 +203,7 @@ def sample_hybrid(trial: BaseTrial, prefix: str = "hybrid") -> dict[str, Any]:
     exploration = trial.suggest_categorical(f"{prefix}.partner_exploration", ["discrete", "both"])
     epsilon = trial.suggest_float(f"{prefix}.partner_epsilon", 0.0, 0.3, step=0.05)
     return {
-        "cycle_steps": [discrete_turn, discrete_turn * share],
+        "turn_steps": [discrete_turn, discrete_turn * share],
         "partner_exploration": exploration,
         "partner_epsilon": round(epsilon, 4),
     }
