@@ -515,7 +515,9 @@ def test_platform_matches_plain_env() -> None:
 
 # ---------------------------------------------------------------- Gymnasium's contract
 
-ENV_IDS = ("Platform-v0", "Goal-v0", "Moving-v0", "Sliding-v0", "PamdpBandit-v0")
+ENV_IDS = (
+    "Platform-v0", "Goal-v0", "Moving-v0", "Sliding-v0", "PamdpBandit-v0", "Navigation-v0"
+)
 ONE_OF_IDS = ("OneOfPlatform-v0", "OneOfBandit-v0")
 #: What check_env may say about any PamdpToMdp: that it is a wrapper, and that the PAMDP's own
 #: parameter boxes are not in [-1, 1]; and, for Goal, that observations may leave their box.

@@ -20,7 +20,12 @@ from gymnasium.utils.env_checker import check_env
 
 import pamdp  # noqa: F401  (registers the environments)
 
-ENV_IDS = ("Platform-v0", "Goal-v0", "Moving-v0", "Sliding-v0", "PamdpBandit-v0")
+ENV_IDS = (
+    "Platform-v0", "Goal-v0", "Moving-v0", "Sliding-v0", "PamdpBandit-v0", "Navigation-v0"
+)
+#: The environments that truncate at a time limit; the ports of the original domains end
+#: (terminate) on their time-out step, as the originals did.
+TRUNCATING = ("Navigation-v0",)
 #: The info keys of each environment: (at reset, on every step).
 INFO_KEYS = {
     "Platform-v0": ({"frames"}, {"frames", "is_success"}),
@@ -28,6 +33,7 @@ INFO_KEYS = {
     "Moving-v0": (set(), {"is_success", "time_limit", "out_of_field"}),
     "Sliding-v0": (set(), {"is_success", "time_limit", "out_of_field"}),
     "PamdpBandit-v0": (set(), set()),
+    "Navigation-v0": (set(), {"is_success", "time_limit"}),
 }
 BOOL_KEYS = ("is_success", "time_limit", "out_of_field")
 # Observations may leave the declared box in Goal (see GoalEnv); the passive checker says so.
@@ -49,9 +55,9 @@ def play_to_the_end(env: gym.Env, seed: int = 0, max_steps: int = 10_000) -> lis
     for _ in range(max_steps):
         _, _, terminated, truncated, info = env.step(sample())
         infos.append(info)
-        if terminated:
+        if terminated or truncated:
+            assert not truncated or env.spec.id in TRUNCATING, "the ports never truncate"
             return infos
-        assert not truncated, "the core environments never truncate"
     raise AssertionError(f"no episode end within {max_steps} random steps")
 
 
@@ -95,7 +101,8 @@ def test_a_bool_k_is_refused(env_id: str, k: Any) -> None:
     env = gym.make(env_id).unwrapped
     env.reset(seed=0)
     _, parameters = sampler(env)()
-    with pytest.raises(TypeError, match=r"k must be an int in \{0, 1, 2\}; got .* of type bool"):
+    indices = re.escape("{" + ", ".join(map(str, range(env.action_space[0].n))) + "}")
+    with pytest.raises(TypeError, match=rf"k must be an int in {indices}; got .* of type bool"):
         env.step((k, parameters))
 
 
@@ -104,10 +111,12 @@ def test_k_is_an_integer_in_range(env_id: str) -> None:
     env = gym.make(env_id).unwrapped
     env.reset(seed=0)
     _, parameters = sampler(env)()
-    with pytest.raises(TypeError, match=r"k must be an int in \{0, 1, 2\}; got 1.0 of type float"):
+    n = env.action_space[0].n
+    indices = re.escape("{" + ", ".join(map(str, range(n))) + "}")
+    with pytest.raises(TypeError, match=rf"k must be an int in {indices}; got 1.0 of type float"):
         env.step((1.0, parameters))
-    with pytest.raises(ValueError, match=r"k must be in \{0: .*, 2: .*\}; got 3\."):
-        env.step((3, parameters))
+    with pytest.raises(ValueError, match=rf"k must be in \{{0: .*, {n - 1}: .*\}}; got {n}\."):
+        env.step((n, parameters))
     env.step((np.int64(1), parameters))  # NumPy integers are integers
 
 
@@ -116,7 +125,7 @@ def scalarised(parameters: tuple) -> tuple:
     return tuple(float(p[0]) if np.shape(p) == (1,) else p for p in parameters)
 
 
-@pytest.mark.parametrize("env_id", ENV_IDS)
+@pytest.mark.parametrize("env_id", [e for e in ENV_IDS if e != "Navigation-v0"])  # none (1,)
 def test_scalar_parameters_act_like_shape_1_arrays(env_id: str) -> None:
     sample = sampler(gym.make(env_id), seed=3)
     actions = [sample() for _ in range(6)]
@@ -185,7 +194,7 @@ FRAME_SHAPES = {
     "Sliding-v0": (400, 400, 3),
 }
 #: The ports clip parameters into their boxes; the bandit reads them as given.
-CLIPPING_IDS = ("Platform-v0", "Goal-v0", "Moving-v0", "Sliding-v0")
+CLIPPING_IDS = ("Platform-v0", "Goal-v0", "Moving-v0", "Sliding-v0", "Navigation-v0")
 # The parameter Boxes are the original's bounds, not [-1, 1]; check_env says so.
 IGNORE_BOX_WARNING = pytest.mark.filterwarnings("ignore:.*symmetric and normalized space")
 

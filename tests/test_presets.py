@@ -17,7 +17,9 @@ from pamdp.presets import (
     DEFAULT_PAIR,
     PRESETS,
     default_pair,
+    env_preset_file,
     experimental_blocks,
+    generic_preset_file,
     load_preset,
     preset_directory,
     read_preset_file,
@@ -25,8 +27,12 @@ from pamdp.presets import (
 )
 
 PACKAGED = sorted(preset_directory().glob("*.yaml"))
+#: The environment a packaged file's blocks are built on: its own, or for the generic file one
+#: without a file of its own.
+PRESET_ENVS = {path: "Navigation-v0" if path == generic_preset_file() else path.stem
+               for path in PACKAGED}
 PAIRS = [
-    (path.stem, pair, name)
+    (PRESET_ENVS[path], pair, name)
     for path in PACKAGED
     for name, blocks in (("tuned", read_preset_file(path)), ("experimental",
                                                               experimental_blocks(path)))
@@ -40,9 +46,17 @@ def compose_train(*overrides: str):
         return compose("train", overrides=list(overrides))
 
 
-def test_every_environment_has_a_preset_file():
+def test_every_benchmark_has_a_preset_file_and_the_others_the_generic_one():
     registered = {"Platform-v0", "Goal-v0", "Moving-v0", "Sliding-v0", "PamdpBandit-v0"}
-    assert {p.stem for p in PACKAGED} >= registered
+    assert {p.stem for p in PACKAGED} == registered | {"generic"}
+    for env_id in registered:
+        assert env_preset_file(env_id) == env_preset_file(f"pamdp.envs:{env_id}")
+        assert env_preset_file(env_id).stem == env_id
+    for env_id in ("Navigation-v0", "mypackage.envs:Mine-v0"):
+        assert env_preset_file(env_id) == generic_preset_file()
+        preset = load_preset(env_id, default_pair(env_id))
+        assert preset.source == generic_preset_file() and preset.tuned_pair
+        assert preset.continuous["ent_coef"] == "auto_0.05"
 
 
 @pytest.mark.parametrize(("env_id", "pair", "name"), PAIRS)
@@ -191,8 +205,6 @@ def test_unknown_presets_pairs_and_environments_are_refused():
         load_preset("Platform-v0", "ppo_sac")
     with pytest.raises(ValueError, match="'sac' cannot be the discrete half"):
         load_preset("Platform-v0", "sac-ppo")
-    with pytest.raises(ValueError, match="No tuned preset for this environment"):
-        load_preset("Unknown-v9", "ppo-sac")
     assert set(PRESETS) == {"tuned", "experimental", "paper", "none"}
 
 
@@ -267,8 +279,6 @@ def test_preset_none_and_baselines_use_the_default_budget():
 def test_the_runner_refuses_bad_presets_with_one_line():
     with pytest.raises(config.ConfigError, match="preset='best' is unknown"):
         config.apply_preset(compose_train("preset=best"))
-    with pytest.raises(config.ConfigError, match="No tuned preset"):
-        config.apply_preset(compose_train("env.id=CartPole-v1"))
 
 
 def test_a_wrapper_that_cannot_be_imported_is_a_config_error():

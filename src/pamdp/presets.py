@@ -56,6 +56,10 @@ BLOCK_KEYS = ("n_timesteps", "env_wrapper", "hybrid", "discrete", "continuous")
 FILE_KEYS = ("default_pair", "experimental")
 #: The pair ``pamdp train`` trains on an environment whose preset file names none.
 DEFAULT_PAIR = "ppo-sac"
+#: The preset file of the environments without one of their own, in :func:`preset_directory`:
+#: blocks meant to work across domains (each is checked on domains it was not chosen on; the
+#: docs' results page has the figures).
+GENERIC_PRESET_FILE = "generic.yaml"
 _PAPER: dict[str, Any] = {
     "hybrid": {"partner_exploration": "both", "turn_steps": 2048},
 }
@@ -151,6 +155,19 @@ def preset_file(env_id: str) -> Path:
     return preset_directory() / f"{env_id}.yaml"
 
 
+def generic_preset_file() -> Path:
+    """The preset file of every environment that has none of its own
+    (:data:`GENERIC_PRESET_FILE`)."""
+    return preset_directory() / GENERIC_PRESET_FILE
+
+
+def env_preset_file(env_id: str) -> Path:
+    """The preset file ``preset=tuned`` reads for ``env_id``: its own
+    (``<env id>.yaml``; a ``"module:Id"`` is looked up by its ``Id``), else the generic one."""
+    own = preset_file(env_id.rpartition(":")[2])
+    return own if own.exists() else generic_preset_file()
+
+
 def load_preset(
     env_id: str, pair: str, name: str = "tuned", path: str | Path | None = None
 ) -> Preset:
@@ -170,7 +187,7 @@ def load_preset(
         return Preset(name, env_id, pair)
     if name == "paper":
         return Preset(name, env_id, pair, **copy.deepcopy(_PAPER))
-    source = Path(path) if path is not None else preset_file(env_id)
+    source = Path(path) if path is not None else env_preset_file(env_id)
     blocks = read_preset_file(source)
     block = blocks.get(pair)
     if name == "experimental":
@@ -185,10 +202,7 @@ def default_pair(env_id: str) -> str:
 
     :raises ValueError: if the preset file is malformed.
     """
-    path = preset_file(env_id.rpartition(":")[2])  # "module:Id" names a user's environment
-    if not path.exists():
-        return DEFAULT_PAIR
-    return _read_file(path).get("default_pair", DEFAULT_PAIR)
+    return _read_file(env_preset_file(env_id)).get("default_pair", DEFAULT_PAIR)
 
 
 def read_preset_file(path: str | Path) -> dict[str, dict[str, Any]]:

@@ -30,6 +30,9 @@ def register_envs() -> None:
         gym.register(id="Sliding-v0", entry_point="pamdp.envs.moving:SlidingEnv")
     if "PamdpBandit-v0" not in registered:
         gym.register(id="PamdpBandit-v0", entry_point="pamdp.envs.bandit:ContextualBanditEnv")
+    # Our own task, without a preset: the check of the defaults on a domain nobody tuned for.
+    if "Navigation-v0" not in registered:
+        gym.register(id="Navigation-v0", entry_point="pamdp.envs.navigation:NavigationEnv")
 
 
 def find_spec(env_id: str) -> gym.envs.registration.EnvSpec:
