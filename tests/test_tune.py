@@ -613,6 +613,21 @@ def test_main_exits_2_with_one_line(
     assert err.startswith("pamdp tune: error:") and message in err and "\n" not in err
 
 
+@pytest.mark.parametrize(
+    ("args", "message"),
+    [
+        (["--algo", "pdqn"], "invalid choice: 'pdqn'"),
+        (["--algo", "hsac", "--pair", "ppo-sac"], "not allowed with argument"),
+        ([], "one of the arguments --pair --algo is required"),
+    ],
+)
+def test_main_needs_one_pair_or_one_baseline(
+    args: list[str], message: str, capsys: pytest.CaptureFixture[str]
+) -> None:
+    assert T.main(["--env", ENV, *args]) == 2
+    assert message in capsys.readouterr().err
+
+
 def test_cli_knows_tune(capsys: pytest.CaptureFixture[str]) -> None:
     from pamdp import cli
 
@@ -622,3 +637,56 @@ def test_cli_knows_tune(capsys: pytest.CaptureFixture[str]) -> None:
     assert "tune" in capsys.readouterr().err
     assert cli.main(["--help"]) == 0
     assert "tune" in capsys.readouterr().out
+
+
+# --- baselines ----------------------------------------------------------------------------
+@pytest.mark.parametrize("algo", list(T.BASELINE_SAMPLERS))
+def test_a_baseline_space_builds_the_baseline(algo: str) -> None:
+    from pamdp.baselines import make_baseline
+
+    study = optuna.create_study(sampler=optuna.samplers.RandomSampler(seed=0))
+    for _ in range(3):
+        trial = study.ask()
+        hyper = T.sample_hyperparams(trial, algo)
+        assert list(hyper) == ["algo"] and all(p.startswith("algo.") for p in trial.params)
+        kwargs = hyper["algo"]
+        assert yaml.safe_load(yaml.safe_dump(kwargs)) == kwargs  # JSON/YAML-safe: lists
+        agent = make_baseline(algo, ENV, seed=0, device="cpu", **kwargs)
+        for key, value in kwargs.items():
+            stored = getattr(agent.config, key)
+            assert (list(stored) if isinstance(stored, tuple) else stored) == value, key
+        study.tell(trial, 0.0)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("algo", list(T.BASELINE_SAMPLERS))
+def test_a_baseline_study_starts_from_the_published_settings(algo: str, tmp_path: Path) -> None:
+    study = T.tune(ENV, algo, n_trials=2, storage=tmp_path / "study.log", study_name="b",
+                   **FAST)
+    first = study.trials[0]
+    assert first.user_attrs[preset.PRESET_ATTR]["hyperparams"] == {"algo": {}}
+    assert "published settings" in first.user_attrs[preset.PRESET_ATTR]["source"]
+    assert first.user_attrs["hyperparams"] == {"algo": {}}  # trained exactly as published
+    assert study.trials[1].user_attrs["hyperparams"]["algo"]  # sampled
+    written = T.write_report(study, tmp_path / "report")
+    best = yaml.safe_load(written["best.yaml"].read_text())
+    assert best["algo"] == algo and best["total_timesteps"] == FAST["budget"]
+    report = written["report.md"].read_text()
+    assert f"baseline: {algo}" in report
+    assert f"pamdp train -m algo={algo} env.id={ENV} total_timesteps=300" in report
+
+
+def test_a_baseline_study_refuses_a_reward_scale() -> None:
+    with pytest.raises(ValueError, match="tune it without env_wrapper and reward_scale"):
+        T.tune(ENV, "hsac", n_trials=1, reward_scale=0.5, **FAST)
+
+
+def test_the_check_command_of_a_baseline_is_a_pamdp_train_sweep() -> None:
+    settings = {"pair": "hsac", "env_id": "Platform-v0", "budget": 50_000, "n_seeds": 3}
+    command = T.check_command(settings, "best.yaml", {"lr_q": 0.001, "hidden_layers": [256, 256],
+                                                      "scale_state": True})
+    assert command == (
+        "pamdp train -m algo=hsac env.id=Platform-v0 total_timesteps=50000 "
+        "seed='range(100,105)' +algo.kwargs.lr_q=0.001 +algo.kwargs.hidden_layers=[256,256] "
+        "+algo.kwargs.scale_state=true"
+    )

@@ -33,6 +33,7 @@ One concern per module: :mod:`~pamdp.experiments.tune.spaces` (search spaces),
 Example::
 
     pamdp tune --env Platform-v0 --pair ppo-sac --budget 100000 --n-trials 50 --n-jobs 2
+    pamdp tune --env Moving-v0 --algo hppo --budget 300000 --n-trials 30 --n-jobs 2
 """
 
 from pamdp.experiments.tune.cli import main
@@ -40,12 +41,16 @@ from pamdp.experiments.tune.objective import aggregate
 from pamdp.experiments.tune.report import check_command, preset_yaml, write_report
 from pamdp.experiments.tune.settings import AGGREGATES, METRICS, PRUNERS
 from pamdp.experiments.tune.spaces import (
+    BASELINE_SAMPLERS,
     SAMPLERS,
     Sampler,
+    check_tuned,
     parse_pair,
     sample_a2c,
     sample_ddpg,
     sample_dqn,
+    sample_hppo,
+    sample_hsac,
     sample_hybrid,
     sample_hyperparams,
     sample_ppo,
@@ -64,6 +69,7 @@ from pamdp.experiments.tune.workers import WorkerError, tune
 
 __all__ = [
     "AGGREGATES",
+    "BASELINE_SAMPLERS",
     "METRICS",
     "PRUNERS",
     "SAMPLERS",
@@ -71,6 +77,7 @@ __all__ = [
     "WorkerError",
     "aggregate",
     "check_command",
+    "check_tuned",
     "count_trials",
     "fail_stale_trials",
     "main",
@@ -81,6 +88,8 @@ __all__ = [
     "sample_a2c",
     "sample_ddpg",
     "sample_dqn",
+    "sample_hppo",
+    "sample_hsac",
     "sample_hybrid",
     "sample_hyperparams",
     "sample_ppo",

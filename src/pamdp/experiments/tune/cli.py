@@ -18,6 +18,7 @@ from optuna.trial import TrialState
 
 from pamdp.experiments.tune.report import write_report
 from pamdp.experiments.tune.settings import AGGREGATES, METRICS, PRUNERS
+from pamdp.experiments.tune.spaces import BASELINE_SAMPLERS, is_baseline
 from pamdp.experiments.tune.storage import count_trials, make_storage
 from pamdp.experiments.tune.workers import (
     WorkerError,
@@ -33,13 +34,19 @@ _log = logging.getLogger("pamdp.tune")
 def _parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="pamdp tune",
-        description="Tune the hyperparameters of a HybridPolicy pair with Optuna (TPE sampler, "
-        "median pruner). Rerun the same command to resume; run it in several processes or on "
-        "several machines with one --storage and --study-name to tune in parallel.",
+        description="Tune the hyperparameters of a HybridPolicy pair (--pair) or of a baseline "
+        "(--algo) with Optuna (TPE sampler, median pruner). Rerun the same command to resume; "
+        "run it in several processes or on several machines with one --storage and "
+        "--study-name to tune in parallel.",
     )
     add = parser.add_argument
     add("--env", required=True, help="PAMDP id, e.g. Platform-v0")
-    add("--pair", required=True, help="DISCRETE-CONTINUOUS algorithms, e.g. ppo-sac")
+    tuned = parser.add_mutually_exclusive_group(required=True)
+    tuned.add_argument("--pair", dest="tuned", help="DISCRETE-CONTINUOUS algorithms, e.g. ppo-sac")
+    tuned.add_argument(
+        "--algo", dest="tuned", choices=list(BASELINE_SAMPLERS),
+        help="a baseline, its published settings as the first trial",
+    )
     add(
         "--env-wrapper",
         default=None,
@@ -158,13 +165,18 @@ def main(argv: Sequence[str] | None = None) -> int:
         return int(exc.code or 0) if not isinstance(exc.code, str) else 2
     setup_logging(optuna.logging.WARNING if args.quiet else optuna.logging.INFO)
     try:
-        env_wrapper, reward_scale = _preset_defaults(args.env, args.env_wrapper, args.reward_scale)
+        env_wrapper = None if args.env_wrapper in (None, "none") else args.env_wrapper
+        reward_scale = 1.0 if args.reward_scale is None else args.reward_scale
+        if not is_baseline(args.tuned):
+            env_wrapper, reward_scale = _preset_defaults(
+                args.env, args.env_wrapper, args.reward_scale
+            )
     except ValueError as e:
         print(f"pamdp tune: error: {' '.join(str(e).split())}", file=sys.stderr)
         return 2
-    output = Path(args.output or Path("tune") / args.env / args.pair.lower())
+    output = Path(args.output or Path("tune") / args.env / args.tuned.lower())
     storage = args.storage or str(output / "study.log")
-    study_name = args.study_name or f"{args.env}-{args.pair.strip().lower()}"
+    study_name = args.study_name or f"{args.env}-{args.tuned.strip().lower()}"
     status = 0
     try:
         if args.report_only:
@@ -174,7 +186,7 @@ def main(argv: Sequence[str] | None = None) -> int:
                 with _sigterm_interrupts():
                     study = tune(
                         args.env,
-                        args.pair,
+                        args.tuned,
                         budget=args.budget,
                         n_trials=args.n_trials,
                         n_seeds=args.seeds,

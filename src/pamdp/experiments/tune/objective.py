@@ -34,7 +34,7 @@ from pamdp.checks import one_line
 from pamdp.evaluation import Evaluation
 from pamdp.experiments.tune.preset import PRESET_ATTR
 from pamdp.experiments.tune.settings import Settings
-from pamdp.experiments.tune.spaces import parse_pair, sample_hyperparams
+from pamdp.experiments.tune.spaces import is_baseline, parse_pair, sample_hyperparams
 from pamdp.experiments.tune.storage import WORKER_ATTR, heartbeat, worker_identity
 from pamdp.presets import env_factory, sb3_arguments
 
@@ -89,7 +89,9 @@ class Objective:
     def __init__(self, settings: Settings, own_heartbeat: bool) -> None:
         self.settings = settings
         self.own_heartbeat = own_heartbeat
-        self.discrete, self.continuous = parse_pair(settings.pair)
+        self.baseline = is_baseline(settings.pair)
+        if not self.baseline:
+            self.discrete, self.continuous = parse_pair(settings.pair)
         self.current: int | None = None  # number of the trial being run
 
     def __call__(self, trial: optuna.Trial) -> float:
@@ -148,20 +150,25 @@ class Objective:
     ) -> Evaluation:
         """Train one seed; ``curves[-1]`` (this seed's) gets its evaluations, and the running
         aggregate over ``curves`` is reported to the pruner."""
-        from pamdp.hybrid import HybridPolicy
-
         s = self.settings
         hyper = copy.deepcopy(hyper)
         make_env = env_factory(s.env_id, s.env_wrapper)
-        policy = HybridPolicy(
-            make_env,
-            (self.discrete, sb3_arguments(hyper["discrete"])),
-            (self.continuous, sb3_arguments(hyper["continuous"])),
-            seed=seed,
-            device=s.device,
-            reward_scale=s.reward_scale,
-            **hyper["hybrid"],
-        )
+        if self.baseline:
+            from pamdp.baselines import make_baseline
+
+            policy = make_baseline(s.pair, make_env, seed=seed, device=s.device, **hyper["algo"])
+        else:
+            from pamdp.hybrid import HybridPolicy
+
+            policy = HybridPolicy(
+                make_env,
+                (self.discrete, sb3_arguments(hyper["discrete"])),
+                (self.continuous, sb3_arguments(hyper["continuous"])),
+                seed=seed,
+                device=s.device,
+                reward_scale=s.reward_scale,
+                **hyper["hybrid"],
+            )
         index, curve = len(curves) - 1, curves[-1]
         pruned: list[tuple[int, int, float]] = []
 
@@ -195,7 +202,9 @@ class Objective:
             if not pruned:
                 report(s.budget, float(getattr(policy.eval_history[-1][1], s.metric)))
         finally:
-            policy.close()
+            close = getattr(policy, "close", None)
+            if close is not None:
+                close()
         if pruned:
             raise _Pruned(*pruned[0])
         return policy.eval_history[-1][1]

@@ -25,7 +25,14 @@ from typing import Any
 
 import optuna
 
-from pamdp.experiments.tune.spaces import SAMPLERS, Sampler, parse_pair, sample_hybrid
+from pamdp.experiments.tune.spaces import (
+    BASELINE_SAMPLERS,
+    SAMPLERS,
+    Sampler,
+    is_baseline,
+    parse_pair,
+    sample_hybrid,
+)
 from pamdp.presets import load_preset, preset_file
 
 #: The user attr of the trial that trains the preset block: ``{"source", "hyperparams",
@@ -97,10 +104,13 @@ def space_params(pair: str, hyper: Mapping[str, Mapping[str, Any]]) -> tuple[dic
 
 
 def enqueue_preset(study: optuna.Study, env_id: str, pair: str) -> bool:
-    """Queue the preset block of ``pair`` on ``env_id`` as the next trial of ``study``.
+    """Queue the preset block of ``pair`` on ``env_id`` (for a baseline: its published
+    settings) as the next trial of ``study``.
 
     :return: whether there was a preset to queue.
     """
+    if is_baseline(pair):
+        return _enqueue_published(study, env_id, pair)
     found = preset_hyperparams(env_id, pair)
     if found is None:
         _log.info(f"{env_id} has no preset file; the study has no preset trial.")
@@ -113,6 +123,25 @@ def enqueue_preset(study: optuna.Study, env_id: str, pair: str) -> bool:
         f"The first trial is the preset ({source}); {len(fixed)} of its keys are outside the "
         "search space and fixed for it."
     )
+    return True
+
+
+def _enqueue_published(study: optuna.Study, env_id: str, algo: str) -> bool:
+    """Trial 0 of a baseline's study: its published settings on ``env_id``
+    (:func:`pamdp.baselines.published_hyperparameters`), which it trains exactly."""
+    from pamdp.baselines import published_hyperparameters
+
+    published = published_hyperparameters(algo, env_id)
+    params, produced = _closest(BASELINE_SAMPLERS[algo], "algo", _flatten(published))
+    fixed = {
+        ".".join(("algo", *path)): published.get(path[0])
+        for path, value in produced.items()
+        if not _same(value, published.get(path[0], _MISSING))
+    }
+    source = f"the published settings of {algo} on {env_id}"
+    attr = {"source": source, "hyperparams": {"algo": {}}, "fixed": fixed}
+    study.enqueue_trial(params, user_attrs={PRESET_ATTR: attr}, skip_if_exists=True)
+    _log.info(f"The first trial is {source}; {len(fixed)} of its keys are off the search space.")
     return True
 
 

@@ -21,7 +21,7 @@ from optuna.trial import FrozenTrial, TrialState
 from pamdp.checks import one_line
 from pamdp.experiments.tune.preset import PRESET_ATTR
 from pamdp.experiments.tune.settings import LEGACY_STUDY_VALUES
-from pamdp.experiments.tune.spaces import sample_hyperparams
+from pamdp.experiments.tune.spaces import is_baseline, sample_hyperparams
 from pamdp.save_util import atomic_write_text
 
 #: The first seed of the check on new seeds that the report prints (issue 16: "report seeds
@@ -65,12 +65,6 @@ def preset_yaml(study: optuna.Study, trial: FrozenTrial | None = None) -> str:
     hyper = trial.user_attrs.get("hyperparams")
     if hyper is None:
         hyper = sample_hyperparams(optuna.trial.FixedTrial(trial.params), settings["pair"])
-    entry: dict[str, Any] = {"n_timesteps": settings["budget"]}
-    if settings.get("env_wrapper"):
-        entry["env_wrapper"] = settings["env_wrapper"]
-    entry.update(hyper)
-    if settings.get("reward_scale", 1.0) != 1.0:
-        entry["hybrid"] = {**entry.get("hybrid", {}), "reward_scale": settings["reward_scale"]}
     aggregate = settings.get("aggregate", LEGACY_STUDY_VALUES["aggregate"])
     header = (
         f"# Tuned by `pamdp tune` ({study.study_name}, trial {trial.number}, "
@@ -79,18 +73,53 @@ def preset_yaml(study: optuna.Study, trial: FrozenTrial | None = None) -> str:
         f"# env {settings['env_id']}, objective = {aggregate} of the final "
         f"{settings['metric']} over seeds {_seed_range(_seeds(settings))}\n"
     )
+    if is_baseline(settings["pair"]):
+        # A baseline has no preset file: the kwargs of `pamdp train algo=NAME` (its
+        # published settings with these replaced).
+        body = {"algo": settings["pair"], "total_timesteps": settings["budget"],
+                "kwargs": hyper["algo"]}
+        return header + yaml.dump(body, Dumper=_PresetDumper, sort_keys=False)
+    entry: dict[str, Any] = {"n_timesteps": settings["budget"]}
+    if settings.get("env_wrapper"):
+        entry["env_wrapper"] = settings["env_wrapper"]
+    entry.update(hyper)
+    if settings.get("reward_scale", 1.0) != 1.0:
+        entry["hybrid"] = {**entry.get("hybrid", {}), "reward_scale": settings["reward_scale"]}
     body = yaml.dump({settings["pair"]: entry}, Dumper=_PresetDumper, sort_keys=False)
     return header + body
 
 
-def check_command(settings: Mapping[str, Any], best_yaml: str | os.PathLike) -> str:
-    """The ``benchmarks/learning.py`` command that trains ``best_yaml`` on seeds the study
-    never trained on (from :data:`CHECK_FIRST_SEED`, or past the study's seeds)."""
+def check_command(
+    settings: Mapping[str, Any], best_yaml: str | os.PathLike, kwargs: Mapping[str, Any] = ()
+) -> str:
+    """The command that trains ``best_yaml`` on seeds the study never trained on (from
+    :data:`CHECK_FIRST_SEED`, or past the study's seeds): ``benchmarks/learning.py`` for a
+    pair, a ``pamdp train -m`` sweep with the trial's ``kwargs`` for a baseline."""
     first = max(CHECK_FIRST_SEED, max(_seeds(settings), default=0) + 1)
+    if is_baseline(settings["pair"]):
+        overrides = " ".join(
+            f"+algo.kwargs.{key}={_override(value)}" for key, value in dict(kwargs).items()
+        )
+        return (
+            f"pamdp train -m algo={settings['pair']} env.id={settings['env_id']} "
+            f"total_timesteps={settings['budget']} seed='range({first},{first + CHECK_SEEDS})' "
+            f"{overrides}"
+        ).rstrip()
     return (
         f"python benchmarks/learning.py --env {settings['env_id']} --pair {settings['pair']} "
         f"--preset-file {os.fspath(best_yaml)} --first-seed {first} --seeds {CHECK_SEEDS}"
     )
+
+
+def _override(value: Any) -> str:
+    """``value`` as a Hydra command-line value."""
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, list | tuple):
+        return "[" + ",".join(_override(v) for v in value) + "]"
+    if value is None:
+        return "null"
+    return repr(value) if isinstance(value, float) else str(value)
 
 
 def preset_trial(trials: Sequence[FrozenTrial]) -> FrozenTrial | None:
@@ -197,7 +226,8 @@ def write_report(study: optuna.Study, output_dir: str | os.PathLike) -> dict[str
     if settings:
         aggregate = settings.get("aggregate", LEGACY_STUDY_VALUES["aggregate"])
         lines += [
-            f"- environment: {settings['env_id']}, pair: {settings['pair']}",
+            f"- environment: {settings['env_id']}, "
+            f"{'baseline' if is_baseline(settings['pair']) else 'pair'}: {settings['pair']}",
             f"- budget: {settings['budget']} PAMDP steps per trial and seed, seeds: "
             f"{_seed_range(seeds)} (every trial trains on these)",
             f"- objective: {aggregate} of the final {settings['metric']} over the seeds, "
@@ -228,7 +258,8 @@ def write_report(study: optuna.Study, output_dir: str | os.PathLike) -> dict[str
             "|---|---|",
             *(f"| {name} | {fmt(value)} |" for name, value in best.params.items()),
             "",
-            "Preset (`best.yaml`):",
+            "Baseline kwargs (`best.yaml`):" if is_baseline(settings["pair"])
+            else "Preset (`best.yaml`):",
             "",
             "```yaml",
             text.rstrip(),
@@ -238,7 +269,8 @@ def write_report(study: optuna.Study, output_dir: str | os.PathLike) -> dict[str
             f"on seeds {_seed_range(seeds)}. Check it on new ones before adopting it:",
             "",
             "```",
-            check_command(settings, out / "best.yaml"),
+            check_command(settings, out / "best.yaml",
+                          (best.user_attrs.get("hyperparams") or {}).get("algo", {})),
             "```",
             "",
         ]

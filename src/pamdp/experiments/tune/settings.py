@@ -14,7 +14,7 @@ import optuna
 
 import pamdp  # noqa: F401  (registers the benchmark environments)
 from pamdp.checks import positive_int
-from pamdp.experiments.tune.spaces import parse_pair
+from pamdp.experiments.tune.spaces import check_tuned, is_baseline
 from pamdp.save_util import import_object
 
 METRICS = ("auto", "success_rate", "mean_return")
@@ -38,6 +38,7 @@ class Settings:
     env_id: str
     env_wrapper: str | None
     reward_scale: float
+    #: what the study tunes: a pair (``"ppo-sac"``) or a baseline (``"hppo"``)
     pair: str
     budget: int
     n_trials: int
@@ -134,7 +135,7 @@ def make_settings(env_id: str, pair: str, **kw: Any) -> Settings:
 
     :raises ValueError: naming the first bad argument.
     """
-    parse_pair(pair)
+    pair = check_tuned(pair)
     for name in ("budget", "n_trials", "n_seeds", "n_eval_episodes", "n_jobs"):
         positive_int(name, kw[name])
     positive_int("heartbeat_interval", kw["heartbeat_interval"])
@@ -167,11 +168,17 @@ def make_settings(env_id: str, pair: str, **kw: Any) -> Settings:
     if wrapper is not None:
         import_object(wrapper)  # a clear ValueError now rather than one in every trial
     reward_scale = _positive_number("reward_scale", kw.get("reward_scale", 1.0))
+    if is_baseline(pair) and (wrapper is not None or reward_scale != 1.0):
+        raise ValueError(
+            f"{pair} sees the environment through its own published settings (scale_state, "
+            "domain_features, reward_scale among its kwargs); tune it without env_wrapper and "
+            "reward_scale."
+        )
     return Settings(
         env_id=env_id,
         env_wrapper=wrapper,
         reward_scale=reward_scale,
-        pair=pair.lower(),
+        pair=pair,
         budget=int(kw["budget"]),
         n_trials=int(kw["n_trials"]),
         n_seeds=int(kw["n_seeds"]),
@@ -180,7 +187,7 @@ def make_settings(env_id: str, pair: str, **kw: Any) -> Settings:
         n_eval_episodes=int(kw["n_eval_episodes"]),
         metric=metric,
         storage=storage,
-        study_name=kw["study_name"] or f"{env_id}-{pair.lower()}",
+        study_name=kw["study_name"] or f"{env_id}-{pair}",
         timeout=kw["timeout"],
         sampler_seed=kw["sampler_seed"],
         n_startup_trials=int(kw["n_startup_trials"]),

@@ -190,6 +190,49 @@ SAMPLERS: dict[str, Sampler] = {
 }
 
 
+def sample_hppo(trial: BaseTrial, prefix: str) -> dict[str, Any]:
+    """H-PPO (:class:`pamdp.baselines.HPPO`): PPO's space, its network size as the actor's and
+    the critic's hidden layers."""
+    kwargs = sample_ppo(trial, prefix)
+    layers = kwargs.pop("policy_kwargs")["net_arch"]
+    return {**kwargs, "policy_layers": layers, "value_layers": list(layers)}
+
+
+def sample_hsac(trial: BaseTrial, prefix: str) -> dict[str, Any]:
+    """Hybrid SAC (:class:`pamdp.baselines.HybridSAC`): the learning rates of the critics, the
+    actor and the temperatures, discount, minibatch and buffer size, warm-up, target updates,
+    the two entropy targets and the network size."""
+    return {
+        "lr_q": trial.suggest_float(f"{prefix}.lr_q", 1e-5, 3e-3, log=True),
+        "lr_policy": trial.suggest_float(f"{prefix}.lr_policy", 1e-5, 3e-3, log=True),
+        "lr_temperature": trial.suggest_float(f"{prefix}.lr_temperature", 1e-5, 3e-3, log=True),
+        "gamma": _gamma(trial, prefix),
+        "batch_size": trial.suggest_categorical(f"{prefix}.batch_size", [64, 128, 256]),
+        "replay_capacity": trial.suggest_categorical(
+            f"{prefix}.replay_capacity", [10_000, 100_000, 1_000_000]
+        ),
+        "learning_starts": trial.suggest_categorical(
+            f"{prefix}.learning_starts", [256, 1000, 5000]
+        ),
+        "tau": trial.suggest_categorical(f"{prefix}.tau", [0.005, 0.02, 0.1]),
+        "target_entropy_discrete": trial.suggest_float(
+            f"{prefix}.target_entropy_discrete", 0.05, 0.5
+        ),
+        "target_entropy_continuous": trial.suggest_float(
+            f"{prefix}.target_entropy_continuous", -2.0, 0.0
+        ),
+        "hidden_layers": {"small": [128], "medium": [256, 256], "large": [400, 300]}[
+            trial.suggest_categorical(f"{prefix}.net_arch", ["small", "medium", "large"])
+        ],
+    }
+
+
+#: Search space of each baseline that ``pamdp tune --algo NAME`` tunes, by its name
+#: (:data:`pamdp.experiments.methods.METHODS`); the other baselines keep their published
+#: settings.
+BASELINE_SAMPLERS: dict[str, Sampler] = {"hppo": sample_hppo, "hsac": sample_hsac}
+
+
 def sample_hybrid(trial: BaseTrial, prefix: str = "hybrid") -> dict[str, Any]:
     """The pairing's :class:`~pamdp.HybridPolicy` kwargs.
 
@@ -210,16 +253,41 @@ def sample_hybrid(trial: BaseTrial, prefix: str = "hybrid") -> dict[str, Any]:
 
 
 def sample_hyperparams(trial: BaseTrial, pair: str) -> dict[str, dict[str, Any]]:
-    """All kwargs of one trial: ``{"hybrid": ..., "discrete": ..., "continuous": ...}``.
+    """All kwargs of one trial: ``{"hybrid": ..., "discrete": ..., "continuous": ...}`` for a
+    pair, ``{"algo": ...}`` (the baseline's constructor kwargs) for a baseline.
 
     With ``optuna.trial.FixedTrial(params)`` this rebuilds the kwargs of a finished trial.
     """
+    if is_baseline(pair):
+        return {"algo": BASELINE_SAMPLERS[pair](trial, "algo")}
     discrete, continuous = parse_pair(pair)
     return {
         "hybrid": sample_hybrid(trial, "hybrid"),
         "discrete": SAMPLERS[discrete](trial, "discrete"),
         "continuous": SAMPLERS[continuous](trial, "continuous"),
     }
+
+
+def is_baseline(tuned: str) -> bool:
+    """Whether a study tunes the baseline ``tuned`` (``"hppo"``) rather than a pair."""
+    return tuned in BASELINE_SAMPLERS
+
+
+def check_tuned(tuned: str) -> str:
+    """What a study tunes, checked: a pair's id (:func:`parse_pair`) or the name of a baseline
+    with a search space.
+
+    :raises ValueError: for anything else, naming what can be tuned.
+    """
+    name = str(tuned).strip().lower()
+    if is_baseline(name):
+        return name
+    if "-" not in name:
+        raise ValueError(
+            f"{tuned!r} is neither a pair (DISCRETE-CONTINUOUS, e.g. ppo-sac) nor a baseline "
+            f"with a search space ({', '.join(BASELINE_SAMPLERS)})."
+        )
+    return parse_pair(name).id
 
 
 def parse_pair(pair: str) -> Pair:
