@@ -4,7 +4,7 @@ final greedy evaluation.
 Usage::
 
     python benchmarks/baselines.py [--algos pdqn mpdqn paddpg qpamdp] [--envs Platform-v0 Goal-v0]
-        [--seeds 3 | --seed-list 1 2 3] [--episodes 20000 | --timesteps N]
+        [--seeds 3 | --seed-list 1 2 3] [--episodes 20000 | --total-timesteps N]
         [--eval-episodes 1000] [--eval-freq N] [--vanilla] [--preset reference|sarl] [--jobs 1]
         [--out runs/baselines_results.jsonl] [--json PATH]
 
@@ -23,8 +23,8 @@ the format the docs' results page is generated from.
 
 H-PPO's floor on Moving (the return over 5 seeds, DI-engine's settings)::
 
-    python benchmarks/baselines.py --algos hppo --envs Moving-v0 --timesteps 1024000 --seeds 5 \\
-        --eval-freq 32000 --eval-episodes 100 --jobs 2 --out runs/hppo_moving.jsonl
+    python benchmarks/baselines.py --algos hppo --envs Moving-v0 --total-timesteps 1024000 \\
+        --seeds 5 --eval-freq 32000 --eval-episodes 100 --jobs 2 --out runs/hppo_moving.jsonl
 
 Published numbers (mean evaluation return on Platform, P(goal) on Goal): MP-DQN 0.987 / 0.789
 (Bester et al. 2019); re-runs in the seed paper (mean best return): P-DQN 0.97 / 22.75, Q-PAMDP
@@ -125,7 +125,8 @@ def main() -> None:
     parser.add_argument("--seeds", type=int, default=3, help="seeds 0..N-1")
     parser.add_argument("--seed-list", type=int, nargs="+", help="explicit seeds")
     parser.add_argument("--episodes", type=int, default=None, help="episode budget (20000)")
-    parser.add_argument("--timesteps", type=int, default=None, help="step budget")
+    parser.add_argument("--total-timesteps", "--timesteps", dest="total_timesteps", type=int,
+                        default=None, help="step budget")
     parser.add_argument("--eval-episodes", type=int, default=1000)
     parser.add_argument("--eval-freq", type=int, default=0, help="periodic evaluation (steps)")
     parser.add_argument("--vanilla", action="store_true", help="no domain-specific pieces")
@@ -136,7 +137,7 @@ def main() -> None:
                         help="also write the results as a results file (benchmarks/records.py)")
     args = parser.parse_args()
     start = time.perf_counter()
-    if args.episodes is None and args.timesteps is None:
+    if args.episodes is None and args.total_timesteps is None:
         args.episodes = 20_000
     seeds = args.seed_list if args.seed_list else list(range(args.seeds))
     done: dict[tuple, dict[str, Any]] = {}
@@ -151,7 +152,7 @@ def main() -> None:
             "env": e,
             "seed": s,
             "episodes": args.episodes,
-            "timesteps": args.timesteps,
+            "timesteps": args.total_timesteps,
             "eval_episodes": args.eval_episodes,
             "eval_freq": args.eval_freq,
             "vanilla": args.vanilla,
@@ -185,7 +186,7 @@ def main() -> None:
         for job in todo:
             record(run_one(job))
 
-    budget = f"{args.episodes} episodes" if args.episodes else f"{args.timesteps} steps"
+    budget = f"{args.episodes} episodes" if args.episodes else f"{args.total_timesteps} steps"
     print(
         f"\nSummary ({budget}, {len(seeds)} seeds, {args.eval_episodes} evaluation episodes"
         f"{', vanilla' if args.vanilla else ''}, {args.preset} settings): mean ± std over seeds"
@@ -215,7 +216,7 @@ def to_records(args: argparse.Namespace, jobs: list[dict[str, Any]],
     """One results record per (algorithm, environment) of this benchmark."""
     from records import make_record
 
-    budget = {"episodes": args.episodes} if args.episodes else {"steps": args.timesteps}
+    budget = {"episodes": args.episodes} if args.episodes else {"steps": args.total_timesteps}
     command = shlex.join(["python", "benchmarks/baselines.py", *sys.argv[1:]])
     records = []
     for e in args.envs:

@@ -98,7 +98,8 @@ def main() -> None:
                         help="read the tuned preset from this file (e.g. a study's best.yaml)")
     parser.add_argument("--seeds", type=int, default=3)
     parser.add_argument("--first-seed", type=int, default=0)
-    parser.add_argument("--steps", type=int, default=None,
+    parser.add_argument("--total-timesteps", "--steps", dest="total_timesteps", type=int,
+                        default=None,
                         help="PAMDP steps per run (default: the preset's budget, else 30000)")
     parser.add_argument("--eval-freq", type=int, default=5_000)
     parser.add_argument("--eval-episodes", type=int, default=50)
@@ -125,7 +126,7 @@ def main() -> None:
     from pamdp.presets import load_preset
 
     preset = load_preset(args.env, args.pair, args.preset, path=args.preset_file)
-    steps = args.steps or preset.n_timesteps or 30_000
+    steps = args.total_timesteps or preset.n_timesteps or 30_000
     agent_kwargs = {"discrete": args.discrete_kwargs, "continuous": args.continuous_kwargs}
     jobs = [
         (args.env, args.pair, seed, steps, args.eval_freq, args.eval_episodes,

@@ -90,8 +90,8 @@ def train(run: Run, args: argparse.Namespace) -> dict[str, Any]:
         f"eval_freq={args.eval_freq}", f"n_eval_episodes={args.eval_episodes}",
         f"hydra.run.dir={run_dir}", *args.overrides,
     ]
-    if args.steps is not None:
-        command.append(f"total_timesteps={args.steps}")
+    if args.total_timesteps is not None:
+        command.append(f"total_timesteps={args.total_timesteps}")
     start = time.perf_counter()
     with log.open("a", encoding="utf-8") as out:
         code = subprocess.run(command, stdout=out, stderr=subprocess.STDOUT, cwd=ROOT).returncode
@@ -276,7 +276,8 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--seeds", type=int, default=5)
     parser.add_argument("--first-seed", type=int, default=100,
                         help="report on seeds that no choice used (default 100, ...)")
-    parser.add_argument("--steps", type=int, default=None,
+    parser.add_argument("--total-timesteps", "--steps", dest="total_timesteps", type=int,
+                        default=None,
                         help="PAMDP steps per run (default: each method's own budget)")
     parser.add_argument("--eval-freq", type=int, default=10_000)
     parser.add_argument("--eval-episodes", type=int, default=100)

@@ -10,8 +10,8 @@ arguments changed (``--continuous-kwargs '{"train_freq": 2}'``), and splits the 
 - **framework**: everything else: the views (building actions, one-hot, caching) and the
   hand-overs between turns. This is pamdp's overhead.
 
-Run: ``python benchmarks/train_speed.py [--steps 4096] [--pairs ppo-sac dqn-sac] [--n-envs 1 4]
-[--preset tuned|paper|none] [--discrete-kwargs JSON] [--continuous-kwargs JSON]``
+Run: ``python benchmarks/train_speed.py [--total-timesteps 4096] [--pairs ppo-sac dqn-sac]
+[--n-envs 1 4] [--preset tuned|paper|none] [--discrete-kwargs JSON] [--continuous-kwargs JSON]``
 """
 
 from __future__ import annotations
@@ -106,20 +106,23 @@ def main() -> None:
     parser.add_argument("--discrete-kwargs", type=json.loads, default={})
     parser.add_argument("--continuous-kwargs", type=json.loads, default={})
     parser.add_argument("--n-envs", nargs="+", type=int, default=[1, 4])
-    parser.add_argument("--steps", type=int, default=4096)
+    parser.add_argument("--total-timesteps", "--steps", dest="total_timesteps", type=int,
+                        default=4096)
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--threads", type=int, default=1)
     args = parser.parse_args()
     torch.set_num_threads(args.threads)
     overrides = {"discrete": args.discrete_kwargs, "continuous": args.continuous_kwargs}
     changed = {k: v for k, v in overrides.items() if v}
-    print(f"{args.env}, preset={args.preset} {changed or ''}, {args.steps} PAMDP steps per row, "
+    print(f"{args.env}, preset={args.preset} {changed or ''}, {args.total_timesteps} PAMDP steps "
+          "per row, "
           f"{args.threads} torch thread(s)\n")
     print("| pair | n_envs | PAMDP steps/s | env | SB3 agents | framework |")
     print("|---|---:|---:|---:|---:|---:|")
     for pair in args.pairs:
         for n_envs in args.n_envs:
-            r = measure(args.env, pair, n_envs, args.steps, args.seed, args.preset, overrides)
+            r = measure(args.env, pair, n_envs, args.total_timesteps, args.seed, args.preset,
+                        overrides)
             print(
                 f"| {pair.upper()} | {n_envs} | {r['steps/s']:.0f} | {r['env']:.0%} | "
                 f"{r['sb3']:.0%} | {r['framework']:.1%} |",

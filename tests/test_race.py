@@ -12,7 +12,8 @@ import pytest
 ROOT = Path(__file__).resolve().parents[1]
 RACE = ROOT / "benchmarks" / "race.py"
 TINY = ["--envs", "PamdpBandit-v0", "--methods", "hybrid-dqn-sac", "mpdqn", "--seeds", "2",
-        "--first-seed", "3", "--steps", "200", "--eval-freq", "100", "--eval-episodes", "3"]
+        "--first-seed", "3", "--total-timesteps", "200", "--eval-freq", "100",
+        "--eval-episodes", "3"]
 
 
 def race(out: Path, *args: str) -> subprocess.CompletedProcess:

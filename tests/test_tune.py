@@ -213,7 +213,7 @@ def test_the_cli_learns_from_what_the_presets_learn_from(
         "  hybrid: {reward_scale: 0.5}\n"
     )
     monkeypatch.setattr(cli, "preset_file", lambda env_id: preset)
-    common = ["--env", ENV, "--pair", "ppo-ppo", "--n-trials", "1", "--budget", "300",
+    common = ["--env", ENV, "--pair", "ppo-ppo", "--n-trials", "1", "--total-timesteps", "300",
               "--eval-freq", "150", "--eval-episodes", "3", "--device", "cpu", "--quiet",
               "--seeds", "1"]
 

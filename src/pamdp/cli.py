@@ -22,7 +22,7 @@ examples:
   pamdp train -m discrete=dqn,ppo continuous=sac,td3 seed='range(5)'
   pamdp report multirun/default
   pamdp enjoy runs/default/Platform-v0/hybrid-ppo-sac/seed0 --record platform.gif
-  pamdp tune --env Platform-v0 --pair ppo-sac --budget 100000 --n-trials 50 --n-jobs 2
+  pamdp tune --env Platform-v0 --pair ppo-sac --total-timesteps 100000 --n-trials 50 --n-jobs 2
 """
 
 

@@ -32,8 +32,8 @@ One concern per module: :mod:`~pamdp.experiments.tune.spaces` (search spaces),
 
 Example::
 
-    pamdp tune --env Platform-v0 --pair ppo-sac --budget 100000 --n-trials 50 --n-jobs 2
-    pamdp tune --env Moving-v0 --algo hppo --budget 300000 --n-trials 30 --n-jobs 2
+    pamdp tune --env Platform-v0 --pair ppo-sac --total-timesteps 100000 --n-trials 50 --n-jobs 2
+    pamdp tune --env Moving-v0 --algo hppo --total-timesteps 300000 --n-trials 30 --n-jobs 2
 """
 
 from pamdp.experiments.tune.cli import main

@@ -62,7 +62,9 @@ def _parser() -> argparse.ArgumentParser:
         "environment's preset default block, else 1; Goal's: 0.02)",
     )
     add(
+        "--total-timesteps",
         "--budget",
+        dest="budget",
         type=int,
         default=100_000,
         help="PAMDP steps per trial and seed (default: %(default)s)",
