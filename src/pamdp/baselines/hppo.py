@@ -55,6 +55,7 @@ from torch import nn
 from torch.distributions import Categorical, Normal
 
 from pamdp.baselines.common.base import BaselineAgent
+from pamdp.baselines.common.preprocessing import StackConfig
 from pamdp.wrappers.flat_action import FlatHybridAction
 
 ACTIVATIONS: dict[str, type[nn.Module]] = {"tanh": nn.Tanh, "relu": nn.ReLU}
@@ -253,7 +254,7 @@ def _check_flat_hybrid_space(space: spaces.Space, sizes: tuple[int, ...]) -> Non
 
 # --- the agent ------------------------------------------------------------------------------
 @dataclass(frozen=True)
-class HPPOConfig:
+class HPPOConfig(StackConfig):
     """Hyperparameters of H-PPO.
 
     The defaults are SB3's PPO defaults (no paper gives domain-free settings);
@@ -283,11 +284,6 @@ class HPPOConfig:
     ortho_init: bool = True
     log_std_init: float = 0.0
     learn_std: bool = True
-    # --- what the agent sees (see pamdp.baselines.common.preprocessing)
-    scale_state: bool = True
-    domain_features: bool = False
-    reward_scale: float = 1.0
-    max_episode_steps: int | None = 250
 
 
 class HPPO(BaselineAgent):

@@ -44,11 +44,12 @@ from torch import nn
 from pamdp.baselines.common.buffers import ReplayBuffer
 from pamdp.baselines.common.layers import clone_module, linear, soft_update, trainable_pairs
 from pamdp.baselines.common.off_policy import OffPolicyAgent
+from pamdp.baselines.common.preprocessing import StackConfig
 from pamdp.baselines.pdqn import action_masks
 
 
 @dataclass(frozen=True)
-class HybridSACConfig:
+class HybridSACConfig(StackConfig):
     """Hyperparameters of Hybrid SAC.
 
     The defaults are nisheeth-golakiya/hybrid-sac's Platform settings; see
@@ -78,11 +79,6 @@ class HybridSACConfig:
     #: the log standard deviation is squashed into [log_std_min, log_std_max]
     log_std_min: float = -3.0
     log_std_max: float = 0.0
-    # --- what the agent sees (see pamdp.baselines.common.preprocessing)
-    scale_state: bool = True
-    domain_features: bool = False
-    reward_scale: float = 1.0
-    max_episode_steps: int | None = 250
 
 
 def mlp(n_in: int, n_out: int, hidden: tuple[int, ...], generator: torch.Generator) -> nn.Module:

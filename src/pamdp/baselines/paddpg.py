@@ -34,10 +34,11 @@ from pamdp.baselines.common.layers import (
     trainable_pairs,
 )
 from pamdp.baselines.common.off_policy import OffPolicyAgent
+from pamdp.baselines.common.preprocessing import StackConfig
 
 
 @dataclass(frozen=True)
-class PADDPGConfig:
+class PADDPGConfig(StackConfig):
     """Hyperparameters of PA-DDPG.
 
     The defaults are the reference's Platform settings (cycraig/MP-DQN's run script) without
@@ -66,11 +67,6 @@ class PADDPGConfig:
     #: σ of both actor heads (scores and parameters)
     actor_output_std: float = 1e-4
     critic_output_std: float = 1e-2
-    # --- what the agent sees (see pamdp.baselines.common.preprocessing)
-    scale_state: bool = True
-    domain_features: bool = False
-    reward_scale: float = 1.0
-    max_episode_steps: int | None = 250
     #: frozen pass-through prior on the parameter head, ``(P, obs_dim)`` and ``(P,)``
     initial_parameter_weights: tuple[tuple[float, ...], ...] | None = None
     initial_parameter_bias: tuple[float, ...] | None = None

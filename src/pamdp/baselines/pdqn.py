@@ -41,10 +41,11 @@ from pamdp.baselines.common.layers import (
     trainable_pairs,
 )
 from pamdp.baselines.common.off_policy import OffPolicyAgent
+from pamdp.baselines.common.preprocessing import StackConfig
 
 
 @dataclass(frozen=True)
-class PDQNConfig:
+class PDQNConfig(StackConfig):
     """Hyperparameters of P-DQN / MP-DQN.
 
     The defaults are the reference's Platform settings (cycraig/MP-DQN's run script) *without*
@@ -78,11 +79,6 @@ class PDQNConfig:
     parameter_output_std: float = 1e-4
     #: MP-DQN's multi-pass Q-network (:class:`MPDQN` sets it)
     multipass: bool = False
-    # --- what the agent sees (see pamdp.baselines.common.preprocessing)
-    scale_state: bool = True
-    domain_features: bool = False
-    reward_scale: float = 1.0
-    max_episode_steps: int | None = 250
     #: frozen pass-through prior ``W·s + b`` on the parameter output, in scaled units:
     #: ``(P, obs_dim)`` weights and ``(P,)`` bias; ``None`` is zero
     initial_parameter_weights: tuple[tuple[float, ...], ...] | None = None

@@ -37,6 +37,7 @@ import numpy as np
 import torch
 
 from pamdp.baselines.common.base import BaselineAgent
+from pamdp.baselines.common.preprocessing import StackConfig
 
 #: The largest basis built (features per action).
 MAX_BASIS_FEATURES = 200_000
@@ -44,7 +45,7 @@ _PHASES = ("init", "enac", "relearn")
 
 
 @dataclass(frozen=True)
-class QPAMDPConfig:
+class QPAMDPConfig(StackConfig):
     """Hyperparameters of Q-PAMDP.
 
     The defaults are the reference's Platform settings (cycraig/MP-DQN's run script) without
@@ -95,8 +96,6 @@ class QPAMDPConfig:
     scale_state: bool = False
     #: act in ``[-1, 1]`` parameter units (the reference's ``--scale``) instead of env units
     scale_parameters: bool = False
-    domain_features: bool = False
-    reward_scale: float = 1.0
     max_episode_steps: int | None = 201
 
 

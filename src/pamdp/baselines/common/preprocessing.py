@@ -25,20 +25,27 @@ its output space; ``agent.describe_inputs()`` prints the whole stack.
 
 from __future__ import annotations
 
-from typing import Any, Protocol
+from dataclasses import dataclass
+from typing import Any
 
 import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
 
-class StackConfig(Protocol):
-    """The fields of every baseline configuration that define what the agent sees."""
+@dataclass(frozen=True)
+class StackConfig:
+    """The fields of every baseline configuration that define what the agent sees; each
+    baseline's configuration extends it."""
 
-    scale_state: bool
-    domain_features: bool
-    reward_scale: float
-    max_episode_steps: int | None
+    #: scale the state to ``[-1, 1]`` from the observation space's bounds
+    scale_state: bool = True
+    #: add Goal's keeper features (:func:`goal_features`), as the published Goal agents do
+    domain_features: bool = False
+    #: factor on the rewards the agent learns from (evaluations stay unscaled)
+    reward_scale: float = 1.0
+    #: training episodes are cut after this many steps; ``None``: never
+    max_episode_steps: int | None = 250
 
 
 def goal_features(env: gym.Env) -> gym.ObservationWrapper:
