@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import itertools
+import pickle
 from pathlib import Path
 
 import gymnasium as gym
@@ -368,3 +369,35 @@ def test_a_schedule_written_lin_decays_over_the_whole_learn_call():
     with pytest.raises(ValueError, match=r"clip_range='lin_-1'.*'lin_<start>'"):
         sb3_arguments({"clip_range": "lin_-1"})
     assert sb3_arguments({"ent_coef": "lin_0.1"}) == {"ent_coef": "lin_0.1"}  # not a schedule key
+
+
+def test_an_annealed_schedule_holds_then_decays_over_the_last_fraction_of_learn():
+    agent = pamdp.HybridPolicy(
+        "PamdpBandit-v0",
+        discrete=("ppo", sb3_arguments({"learning_rate": "anneal_1e-3_0.5", "n_steps": 32,
+                                        "batch_size": 32})),
+        continuous=("sac", sb3_arguments({"learning_rate": "anneal_2e-3_0.5",
+                                          "learning_starts": 10})),
+        turn_steps=32,
+        seed=0,
+    )
+    ppo = agent.discrete_model
+    rates = []
+
+    def record(policy, timesteps, evaluation):
+        rates.append(ppo.policy.optimizer.param_groups[0]["lr"])
+        return True
+
+    agent.learn(512, eval_env="PamdpBandit-v0", eval_freq=64, n_eval_episodes=1, callback=record)
+    first_half, second_half = rates[1:4], rates[5:]
+    assert all(rate == pytest.approx(1e-3) for rate in first_half)
+    assert all(a > b for a, b in itertools.pairwise(second_half)) and second_half[-1] < 2e-4
+    saved = pickle.loads(pickle.dumps(agent.continuous_model.lr_schedule))
+    assert saved(1.0) == pytest.approx(2e-3) and saved(0.25) == pytest.approx(1e-3)
+
+
+@pytest.mark.parametrize("value", ["anneal_3e-4", "anneal_-1_0.5", "anneal_1e-3_0", "anneal_1e-3_2",
+                                   "anneal_x_0.5"])
+def test_a_malformed_annealed_schedule_is_refused(value):
+    with pytest.raises(ValueError, match=r"learning_rate='anneal_.*'anneal_<start>_<fraction>'"):
+        sb3_arguments({"learning_rate": value})

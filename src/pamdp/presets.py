@@ -296,7 +296,8 @@ def _tuples(value: Any) -> Any:
     return tuple(value) if isinstance(value, list) else value
 
 
-#: SB3 arguments that take a schedule, written ``lin_<start>`` in presets and configurations.
+#: SB3 arguments that take a schedule, written ``lin_<start>`` or ``anneal_<start>_<fraction>``
+#: in presets and configurations.
 SCHEDULE_KEYS = ("learning_rate", "clip_range", "clip_range_vf")
 
 
@@ -305,14 +306,18 @@ def sb3_arguments(kwargs: Mapping[str, Any]) -> dict[str, Any]:
     top-level arguments (``train_freq``) as tuples, so top-level lists become tuples; and
     ``"lin_<start>"`` for a schedule (:data:`SCHEDULE_KEYS`, rl-zoo3's notation) becomes a
     linear decay from ``start`` to 0 over the run (over the agent's share of a
-    :meth:`pamdp.HybridPolicy.learn` call, whose schedules run over the whole call).
+    :meth:`pamdp.HybridPolicy.learn` call, whose schedules run over the whole call);
+    ``"anneal_<start>_<fraction>"`` holds ``start`` and decays linearly to 0 over the last
+    ``fraction`` of the run (:class:`AnnealSchedule`).
 
-    :raises ValueError: for a ``lin_`` value that is not ``lin_`` and a positive number.
+    :raises ValueError: for a ``lin_`` or ``anneal_`` value that does not parse.
     """
     arguments = {}
     for key, value in kwargs.items():
         if key in SCHEDULE_KEYS and isinstance(value, str) and value.startswith("lin_"):
             value = linear_schedule(key, value)
+        elif key in SCHEDULE_KEYS and isinstance(value, str) and value.startswith("anneal_"):
+            value = AnnealSchedule.parse(key, value)
         arguments[key] = _tuples(copy.deepcopy(value))
     return arguments
 
@@ -334,3 +339,39 @@ def linear_schedule(key: str, value: str) -> LinearSchedule:
             "'lin_3e-4' (a linear decay to 0 over the run)."
         )
     return LinearSchedule(start, 0.0, 1.0)
+
+
+@dataclass(frozen=True)
+class AnnealSchedule:
+    """An SB3 schedule that holds ``start`` and decays linearly to 0 over the last ``fraction``
+    of the run, written ``"anneal_<start>_<fraction>"``: a learning rate that lets the policy
+    settle at the end of training instead of moving until the last update.
+
+    >>> schedule = AnnealSchedule.parse("learning_rate", "anneal_3e-4_0.25")
+    >>> schedule(1.0), schedule(0.25), schedule(0.125), schedule(0.0)
+    (0.0003, 0.0003, 0.00015, 0.0)
+    """
+
+    start: float
+    fraction: float
+
+    def __call__(self, progress_remaining: float) -> float:
+        return self.start * min(1.0, max(0.0, progress_remaining) / self.fraction)
+
+    @classmethod
+    def parse(cls, key: str, value: str) -> AnnealSchedule:
+        """``"anneal_<start>_<fraction>"``.
+
+        :raises ValueError: naming ``key`` unless ``start > 0`` and ``0 < fraction <= 1``.
+        """
+        try:
+            start, fraction = (float(part) for part in value[len("anneal_"):].split("_"))
+        except ValueError:
+            start = fraction = math.nan
+        if not (math.isfinite(start) and start > 0 and 0 < fraction <= 1):
+            raise ValueError(
+                f"{key}={value!r}: an annealed schedule is written 'anneal_<start>_<fraction>' "
+                "with a positive start and a fraction in (0, 1], e.g. 'anneal_3e-4_0.25' (3e-4, "
+                "decaying to 0 over the last quarter of the run)."
+            )
+        return cls(start, fraction)
