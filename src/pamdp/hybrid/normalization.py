@@ -34,6 +34,8 @@ import numpy as np
 from stable_baselines3.common.running_mean_std import RunningMeanStd
 from stable_baselines3.common.vec_env import VecEnv, VecNormalize
 
+from pamdp.algos import ROLES, Role
+
 
 @dataclasses.dataclass(frozen=True)
 class Normalization:
@@ -230,3 +232,25 @@ class ViewNormalize(VecNormalize):
         out = np.array(obs, dtype=np.float64)
         out[..., :n] = out[..., :n] * np.sqrt(obs_rms.var + self.epsilon) + obs_rms.mean
         return out
+
+
+def normalization_from_meta(
+    meta: Any, n_features: int
+) -> tuple[Normalization | None, dict[Role, ViewStatistics]]:
+    """The ``normalization`` entry of ``hybrid.json`` (``None`` or absent in a checkpoint
+    saved without normalisation, or before it existed)."""
+    if meta is None:
+        return None, {role: ViewStatistics.new(n_features) for role in ROLES}
+    if not isinstance(meta, dict) or "settings" not in meta:
+        raise ValueError("normalization must be null or an object with 'settings'.")
+    try:
+        settings = Normalization.parse(meta["settings"])
+    except ValueError as e:
+        raise ValueError(f"normalization.settings: {e}") from None
+    if settings is None:
+        raise ValueError("normalization.settings normalise nothing; save them as null.")
+    statistics = {
+        role: ViewStatistics.from_meta(meta.get(role), n_features, f"normalization.{role}")
+        for role in ROLES
+    }
+    return settings, statistics

@@ -44,6 +44,7 @@ from pamdp.hybrid.normalization import (
     Normalization,
     ViewNormalize,
     ViewStatistics,
+    normalization_from_meta,
     normalize_observation,
 )
 from pamdp.hybrid.views import DiscreteView, ParameterView, make_views, with_action
@@ -497,7 +498,7 @@ class HybridPolicy(PamdpAgent):
             self.partner_epsilon = meta["partner_epsilon"]
             self._partner_epsilon = _epsilon_schedule(self.partner_epsilon)
             self.reward_scale = _check_reward_scale(meta.get("reward_scale", 1.0))
-            self.normalize, self.statistics = _normalization_from_meta(
+            self.normalize, self.statistics = normalization_from_meta(
                 meta.get("normalization"), int(np.prod(meta["observation_shape"]))
             )
             if len(meta["turn_steps"]) != 2 or min(meta["turn_steps"]) < 1:
@@ -613,28 +614,6 @@ def _check_reward_scale(value: Any) -> float:
     ):
         raise ValueError(f"reward_scale must be a positive finite number, got {value!r}.")
     return float(value)
-
-
-def _normalization_from_meta(
-    meta: Any, n_features: int
-) -> tuple[Normalization | None, dict[Role, ViewStatistics]]:
-    """The ``normalization`` entry of ``hybrid.json`` (``None`` or absent in a checkpoint
-    saved without normalisation, or before it existed)."""
-    if meta is None:
-        return None, {role: ViewStatistics.new(n_features) for role in _ROLES}
-    if not isinstance(meta, dict) or "settings" not in meta:
-        raise ValueError("normalization must be null or an object with 'settings'.")
-    try:
-        settings = Normalization.parse(meta["settings"])
-    except ValueError as e:
-        raise ValueError(f"normalization.settings: {e}") from None
-    if settings is None:
-        raise ValueError("normalization.settings normalise nothing; save them as null.")
-    statistics = {
-        role: ViewStatistics.from_meta(meta.get(role), n_features, f"normalization.{role}")
-        for role in _ROLES
-    }
-    return settings, statistics
 
 
 def _epsilon_schedule(value: Any) -> Callable[[float], float]:
