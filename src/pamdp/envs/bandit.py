@@ -12,7 +12,7 @@ from pamdp.envs.contract import (
     ENDED,
     NOT_STARTED,
     RUNNING,
-    parameter_shape_ok,
+    check_parameter_shapes,
     scalar_parameter,
     split_action,
     step_refused,
@@ -136,15 +136,7 @@ class ContextualBanditEnv(gym.Env):
     def _parse_action(action: Any) -> tuple[int, float]:
         """The action index and the chosen parameter (0.0 for *pass*), unclipped."""
         k, params = split_action(action, ACTION_NAMES, EXPECTED_ACTION, "PamdpBandit-v0")
-        n = len(params)
-        if n != 3:
-            raise ValueError(f"Expected 3 parameter arrays, {EXPECTED_ACTION}; got {n}.")
-        for i, (param, shape) in enumerate(zip(params, _SHAPES)):
-            if not parameter_shape_ok(np.shape(param), shape):
-                raise ValueError(
-                    f"The parameter of action {i} ({ACTION_NAMES[i]}) must have shape {shape}; "
-                    f"got shape {np.shape(param)}. Expected {EXPECTED_ACTION}."
-                )
+        check_parameter_shapes(params, _SHAPES, ACTION_NAMES, EXPECTED_ACTION)
         if k == 2:
             return k, 0.0
         value = scalar_parameter(params[k], k, ACTION_NAMES, EXPECTED_ACTION)

@@ -110,3 +110,26 @@ def scalar_parameter(chosen: Any, k: int, names: Sequence[str], expected: str) -
 def parameter_shape_ok(shape: tuple[int, ...], box_shape: tuple[int, ...]) -> bool:
     """Whether a parameter of ``shape`` fits a ``Box`` of ``box_shape`` (a scalar fits ``(1,)``)."""
     return shape == box_shape or (shape == () and box_shape == (1,))
+
+
+def check_parameter_shapes(
+    parameters: Sequence[Any],
+    shapes: Sequence[tuple[int, ...]],
+    names: Sequence[str],
+    expected: str,
+) -> None:
+    """Check that there is one parameter per action and that each fits its ``Box`` shape
+    (:func:`parameter_shape_ok`).
+
+    :raises ValueError: naming the action whose parameter does not fit, or the count.
+    """
+    if len(parameters) != len(shapes):
+        raise ValueError(
+            f"Expected {len(shapes)} parameter arrays, {expected}; got {len(parameters)}."
+        )
+    for i, (param, shape) in enumerate(zip(parameters, shapes)):
+        if not parameter_shape_ok(np.shape(param), shape):
+            raise ValueError(
+                f"The parameter of action {i} ({names[i]}) must have shape {shape}; "
+                f"got shape {np.shape(param)}. Expected {expected}."
+            )

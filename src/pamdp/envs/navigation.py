@@ -14,7 +14,7 @@ from pamdp.envs.contract import (
     ENDED,
     NOT_STARTED,
     RUNNING,
-    parameter_shape_ok,
+    check_parameter_shapes,
     split_action,
     step_refused,
 )
@@ -140,16 +140,7 @@ class NavigationEnv(gym.Env):
     def _parse_action(action: Any) -> tuple[int, np.ndarray]:
         """The action index and the move's (direction, speed), unclipped."""
         k, params = split_action(action, ACTION_NAMES, EXPECTED_ACTION, "Navigation-v0")
-        if len(params) != 2:
-            raise ValueError(
-                f"Expected 2 parameter arrays, {EXPECTED_ACTION}; got {len(params)}."
-            )
-        for i, (param, shape) in enumerate(zip(params, _SHAPES)):
-            if not parameter_shape_ok(np.shape(param), shape):
-                raise ValueError(
-                    f"The parameter of action {i} ({ACTION_NAMES[i]}) must have shape {shape}; "
-                    f"got shape {np.shape(param)}. Expected {EXPECTED_ACTION}."
-                )
+        check_parameter_shapes(params, _SHAPES, ACTION_NAMES, EXPECTED_ACTION)
         if k == 1:
             return k, np.zeros(2)
         try:
