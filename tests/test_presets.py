@@ -199,6 +199,16 @@ def test_malformed_preset_files_are_refused_naming_the_file(tmp_path, content, m
     assert str(path) in str(error.value)
 
 
+def test_the_runner_trains_an_environment_without_a_preset_file_with_the_generic_one():
+    for override in ("env=navigation", "env.id=pamdp.envs.navigation:Navigation-v0"):
+        cfg = config.apply_preset(compose_train(override))
+        generic = load_preset("Navigation-v0", "ppo-sac")
+        assert (cfg.discrete.name, cfg.continuous.name) == ("ppo", "sac")
+        assert cfg.total_timesteps == generic.n_timesteps == 50_000
+        assert cfg.continuous.kwargs.ent_coef == "auto_0.05"
+        assert list(cfg.turn_steps) == [512, 1024] and cfg.partner_epsilon == 0.1
+
+
 def test_unknown_presets_pairs_and_environments_are_refused():
     with pytest.raises(ValueError, match="Unknown preset 'tunned'"):
         load_preset("Platform-v0", "ppo-sac", "tunned")
