@@ -516,7 +516,8 @@ def test_platform_matches_plain_env() -> None:
 # ---------------------------------------------------------------- Gymnasium's contract
 
 ENV_IDS = (
-    "Platform-v0", "Goal-v0", "Moving-v0", "Sliding-v0", "PamdpBandit-v0", "Navigation-v0"
+    "Platform-v0", "Goal-v0", "Moving-v0", "Sliding-v0", "PamdpBandit-v0", "Navigation-v0",
+    "LastGap-v0",
 )
 ONE_OF_IDS = ("OneOfPlatform-v0", "OneOfBandit-v0")
 #: What check_env may say about any PamdpToMdp: that it is a wrapper, and that the PAMDP's own

@@ -21,11 +21,12 @@ from gymnasium.utils.env_checker import check_env
 import pamdp  # noqa: F401  (registers the environments)
 
 ENV_IDS = (
-    "Platform-v0", "Goal-v0", "Moving-v0", "Sliding-v0", "PamdpBandit-v0", "Navigation-v0"
+    "Platform-v0", "Goal-v0", "Moving-v0", "Sliding-v0", "PamdpBandit-v0", "Navigation-v0",
+    "LastGap-v0",
 )
 #: The environments that truncate at a time limit; the ports of the original domains end
 #: (terminate) on their time-out step, as the originals did.
-TRUNCATING = ("Navigation-v0",)
+TRUNCATING = ("Navigation-v0", "LastGap-v0")
 #: The info keys of each environment: (at reset, on every step).
 INFO_KEYS = {
     "Platform-v0": ({"frames"}, {"frames", "is_success"}),
@@ -34,8 +35,9 @@ INFO_KEYS = {
     "Sliding-v0": (set(), {"is_success", "time_limit", "out_of_field"}),
     "PamdpBandit-v0": (set(), set()),
     "Navigation-v0": (set(), {"is_success", "time_limit"}),
+    "LastGap-v0": (set(), {"is_success", "fell"}),
 }
-BOOL_KEYS = ("is_success", "time_limit", "out_of_field")
+BOOL_KEYS = ("is_success", "time_limit", "out_of_field", "fell")
 # Observations may leave the declared box in Goal (see GoalEnv); the passive checker says so.
 pytestmark = pytest.mark.filterwarnings("ignore:.*is not within the observation space")
 
@@ -194,7 +196,9 @@ FRAME_SHAPES = {
     "Sliding-v0": (400, 400, 3),
 }
 #: The ports clip parameters into their boxes; the bandit reads them as given.
-CLIPPING_IDS = ("Platform-v0", "Goal-v0", "Moving-v0", "Sliding-v0", "Navigation-v0")
+CLIPPING_IDS = (
+    "Platform-v0", "Goal-v0", "Moving-v0", "Sliding-v0", "Navigation-v0", "LastGap-v0"
+)
 # The parameter Boxes are the original's bounds, not [-1, 1]; check_env says so.
 IGNORE_BOX_WARNING = pytest.mark.filterwarnings("ignore:.*symmetric and normalized space")
 

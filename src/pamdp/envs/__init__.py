@@ -31,6 +31,9 @@ def register_envs() -> None:
     if "PamdpBandit-v0" not in registered:
         gym.register(id="PamdpBandit-v0", entry_point="pamdp.envs.bandit:ContextualBanditEnv")
     # Our own task, without a preset: the check of the defaults on a domain nobody tuned for.
+    # The smallest PAMDP with Platform's last-gap failure, for learning tests of coordination.
+    if "LastGap-v0" not in registered:
+        gym.register(id="LastGap-v0", entry_point="pamdp.envs.last_gap:LastGapEnv")
     if "Navigation-v0" not in registered:
         gym.register(id="Navigation-v0", entry_point="pamdp.envs.navigation:NavigationEnv")
 
