@@ -78,3 +78,17 @@ def test_a_non_finite_chosen_parameter_is_refused(bad: float) -> None:
     env.reset(seed=0)
     with pytest.raises(ValueError, match=r"parameter of action 1 \(jump\) must be finite"):
         env.step(jump(bad))
+
+
+@pytest.mark.parametrize("seed", range(20))
+def test_observations_stay_in_their_box(seed: int) -> None:
+    env = LastGapEnv()
+    obs, _ = env.reset(seed=seed)
+    sample = env.action_space.sample
+    env.action_space.seed(seed)
+    while True:
+        assert env.observation_space.contains(obs), obs
+        obs, _, terminated, truncated, _ = env.step(sample())
+        if terminated or truncated:
+            assert env.observation_space.contains(obs), obs
+            break

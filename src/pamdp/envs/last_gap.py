@@ -50,9 +50,9 @@ class LastGapEnv(gym.Env):
     docs/platform-last-gap.md). The goal takes two choices in a row that this policy does not
     make: *walk* to the edge, then *jump* far.
 
-    The observation is ``(x / 4, distance to the current platform's end, width of the next
-    gap)``; values outside the parameter bounds are clipped, a non-finite chosen parameter
-    raises :class:`ValueError`.
+    The observation is ``(x / 3.2, distance to the current platform's end, width of the next
+    gap)`` (the last two 0 after a fall); values outside the parameter bounds are clipped, a
+    non-finite chosen parameter raises :class:`ValueError`.
 
     Example::
 
@@ -101,7 +101,8 @@ class LastGapEnv(gym.Env):
 
     def _observation(self) -> np.ndarray:
         i = self._platform(self._x)
-        i = 0 if i is None else i
+        if i is None:  # fallen into a gap: no edge ahead
+            return np.array([self._x / LENGTH, 0.0, 0.0], np.float32)
         edge = PLATFORMS[i][1] - self._x
         gap = PLATFORMS[i + 1][0] - PLATFORMS[i][1] if i + 1 < len(PLATFORMS) else 0.0
         return np.array([self._x / LENGTH, edge, gap], np.float32)
