@@ -127,7 +127,8 @@ def main() -> None:
     parser.add_argument("--episodes", type=int, default=None, help="episode budget (20000)")
     parser.add_argument("--total-timesteps", "--timesteps", dest="total_timesteps", type=int,
                         default=None, help="step budget")
-    parser.add_argument("--eval-episodes", type=int, default=1000)
+    parser.add_argument("--n-eval-episodes", "--eval-episodes", dest="eval_episodes", type=int,
+                        default=1000)
     parser.add_argument("--eval-freq", type=int, default=0, help="periodic evaluation (steps)")
     parser.add_argument("--vanilla", action="store_true", help="no domain-specific pieces")
     parser.add_argument("--preset", default="reference", choices=["reference", "sarl"])

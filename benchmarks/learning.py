@@ -102,7 +102,8 @@ def main() -> None:
                         default=None,
                         help="PAMDP steps per run (default: the preset's budget, else 30000)")
     parser.add_argument("--eval-freq", type=int, default=5_000)
-    parser.add_argument("--eval-episodes", type=int, default=50)
+    parser.add_argument("--n-eval-episodes", "--eval-episodes", dest="eval_episodes", type=int,
+                        default=50)
     parser.add_argument("--final-episodes", type=int, default=100,
                         help="greedy episodes of the final evaluation after training")
     parser.add_argument("--jobs", type=int, default=2)

@@ -280,7 +280,8 @@ def main(argv: list[str] | None = None) -> None:
                         default=None,
                         help="PAMDP steps per run (default: each method's own budget)")
     parser.add_argument("--eval-freq", type=int, default=10_000)
-    parser.add_argument("--eval-episodes", type=int, default=100)
+    parser.add_argument("--n-eval-episodes", "--eval-episodes", dest="eval_episodes", type=int,
+                        default=100)
     parser.add_argument("--jobs", type=int, default=2, help="runs at a time (one per core)")
     parser.add_argument("--out", type=Path, default=ROOT / "multirun" / "race")
     parser.add_argument("--json", type=Path, default=None,

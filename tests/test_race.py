@@ -13,7 +13,7 @@ ROOT = Path(__file__).resolve().parents[1]
 RACE = ROOT / "benchmarks" / "race.py"
 TINY = ["--envs", "PamdpBandit-v0", "--methods", "hybrid-dqn-sac", "mpdqn", "--seeds", "2",
         "--first-seed", "3", "--total-timesteps", "200", "--eval-freq", "100",
-        "--eval-episodes", "3"]
+        "--n-eval-episodes", "3"]
 
 
 def race(out: Path, *args: str) -> subprocess.CompletedProcess:

@@ -84,7 +84,9 @@ def _parser() -> argparse.ArgumentParser:
     )
     add("--eval-freq", type=int, help="steps between evaluations (default: budget / 10)")
     add(
+        "--n-eval-episodes",
         "--eval-episodes",
+        dest="eval_episodes",
         type=int,
         default=50,
         help="episodes per evaluation (default: %(default)s)",
