@@ -41,25 +41,20 @@ import torch
 import torch.nn.functional as F
 from torch import nn
 
-from pamdp.baselines.common.buffers import ReplayBuffer
 from pamdp.baselines.common.layers import clone_module, linear, soft_update, trainable_pairs
-from pamdp.baselines.common.off_policy import OffPolicyAgent
-from pamdp.baselines.common.preprocessing import StackConfig
+from pamdp.baselines.common.off_policy import OffPolicyAgent, OffPolicyConfig
 from pamdp.baselines.pdqn import action_masks
 
 
 @dataclass(frozen=True)
-class HybridSACConfig(StackConfig):
+class HybridSACConfig(OffPolicyConfig):
     """Hyperparameters of Hybrid SAC.
 
     The defaults are nisheeth-golakiya/hybrid-sac's Platform settings; see
     :func:`pamdp.baselines.published_hyperparameters` for the per-domain settings.
     """
 
-    # --- learning
-    gamma: float = 0.9
-    batch_size: int = 128
-    replay_capacity: int = 10_000
+    # --- learning (and gamma, batch_size, replay_capacity: OffPolicyConfig)
     #: uniformly random actions, and no updates, before this many steps (at least batch_size)
     learning_starts: int = 1000
     lr_q: float = 1e-3
@@ -264,9 +259,7 @@ class HybridSAC(OffPolicyAgent):
         self._critic_pairs = trainable_pairs(self.critic_target, self.critic)
         #: (P, K): sums per-dimension log-densities into each action's slice
         self.slice_sums = action_masks(self.layout.slices, p).T.to(self.device)
-        self.replay = ReplayBuffer(c.replay_capacity, n, p)
-        self.num_updates = 0
-        self._live: tuple[np.ndarray, int, np.ndarray, np.ndarray] | None = None
+        self._build_off_policy(stored_dim=p)
 
     # --- the policy -----------------------------------------------------------------------
     def sample(self, state: torch.Tensor, noise: torch.Tensor | None = None) -> PolicySample:
@@ -381,8 +374,3 @@ class HybridSAC(OffPolicyAgent):
         super()._load_state_tensors(state)
         self.torch_generator.set_state(state["generator"])
 
-    def _extra_meta(self) -> dict[str, Any]:
-        return {"num_updates": self.num_updates}
-
-    def _load_extra_meta(self, meta: dict[str, Any]) -> None:
-        self.num_updates = int(meta.get("num_updates", 0))

@@ -33,35 +33,26 @@ from pamdp.baselines.common.layers import (
     soft_update,
     trainable_pairs,
 )
-from pamdp.baselines.common.off_policy import OffPolicyAgent
-from pamdp.baselines.common.preprocessing import StackConfig
+from pamdp.baselines.common.off_policy import NoisyExplorationAgent, NoisyExplorationConfig
 
 
 @dataclass(frozen=True)
-class PADDPGConfig(StackConfig):
+class PADDPGConfig(NoisyExplorationConfig):
     """Hyperparameters of PA-DDPG.
 
     The defaults are the reference's Platform settings (cycraig/MP-DQN's run script) without
     the initial parameter prior; see :func:`pamdp.baselines.published_hyperparameters`.
     """
 
-    # --- learning
-    gamma: float = 0.9
+    # --- learning (and gamma, replay_capacity: OffPolicyConfig)
     batch_size: int = 32
-    replay_capacity: int = 10_000
     learning_starts: int = 128
     lr_critic: float = 1e-3
     lr_actor: float = 1e-4
     tau_critic: float = 0.01
     tau_actor: float = 0.01
     clip_grad: float = 10.0
-    # --- exploration
-    epsilon_final: float = 0.01
-    epsilon_episodes: int = 1000
-    ou_noise: bool = True
-    ou_theta: float = 0.15
-    ou_sigma: float = 1e-4
-    ou_mu: float = 0.0
+    # --- exploration: NoisyExplorationConfig
     # --- networks (leaky ReLU with slope 0.01, Kaiming-normal hidden layers)
     hidden_layers: tuple[int, ...] = (256, 128)
     #: σ of both actor heads (scores and parameters)
@@ -128,7 +119,7 @@ class Critic(nn.Module):
         return self.out(self.trunk(torch.cat([state, action], dim=1))).squeeze(1)
 
 
-class PADDPG(OffPolicyAgent):
+class PADDPG(NoisyExplorationAgent):
     """PA-DDPG (Hausknecht & Stone 2016) as in cycraig/MP-DQN.
 
     :param env: the plain PAMDP environment (id, instance or factory).

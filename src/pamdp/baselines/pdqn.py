@@ -40,12 +40,11 @@ from pamdp.baselines.common.layers import (
     soft_update,
     trainable_pairs,
 )
-from pamdp.baselines.common.off_policy import OffPolicyAgent
-from pamdp.baselines.common.preprocessing import StackConfig
+from pamdp.baselines.common.off_policy import NoisyExplorationAgent, NoisyExplorationConfig
 
 
 @dataclass(frozen=True)
-class PDQNConfig(StackConfig):
+class PDQNConfig(NoisyExplorationConfig):
     """Hyperparameters of P-DQN / MP-DQN.
 
     The defaults are the reference's Platform settings (cycraig/MP-DQN's run script) *without*
@@ -53,12 +52,7 @@ class PDQNConfig(StackConfig):
     :func:`pamdp.baselines.published_hyperparameters` for the exact per-domain settings.
     """
 
-    # --- learning
-    gamma: float = 0.9
-    batch_size: int = 128
-    replay_capacity: int = 10_000
-    #: updates start once the transition counter reaches max(batch_size, learning_starts)
-    learning_starts: int = 500
+    # --- learning (and gamma, batch_size, replay_capacity, learning_starts: OffPolicyConfig)
     lr_q: float = 1e-3
     lr_parameters: float = 1e-4
     tau_q: float = 0.1
@@ -66,12 +60,7 @@ class PDQNConfig(StackConfig):
     #: maximal total L2 gradient norm of each network
     clip_grad: float = 10.0
     # --- exploration: ε-greedy per episode, OU noise on the chosen parameters
-    epsilon_final: float = 0.01
-    epsilon_episodes: int = 1000
-    ou_noise: bool = True
-    ou_theta: float = 0.15
-    ou_sigma: float = 1e-4
-    ou_mu: float = 0.0
+    #: (NoisyExplorationConfig)
     # --- networks (ReLU, Kaiming-normal hidden layers)
     hidden_layers: tuple[int, ...] = (128,)
     #: σ of the Q output weights; ``None`` keeps PyTorch's default init (Platform)
@@ -169,7 +158,7 @@ def multipass_q_values(
     return torch.diagonal(out, dim1=0, dim2=2)  # [b, k] = out[k, b, k]
 
 
-class PDQN(OffPolicyAgent):
+class PDQN(NoisyExplorationAgent):
     """P-DQN (Xiong et al. 2018) as in cycraig/MP-DQN; ``multipass=True`` gives MP-DQN.
 
     :param env: the plain PAMDP environment (id, instance or factory).

@@ -5,7 +5,8 @@
 - :mod:`~pamdp.baselines.common.base`: :class:`BaselineAgent` (stepping the environment, the
   training loop with periodic evaluation, checkpoints);
 - :mod:`~pamdp.baselines.common.off_policy`: :class:`OffPolicyAgent`, the loop of P-DQN,
-  MP-DQN and PA-DDPG;
+  MP-DQN, PA-DDPG and Hybrid SAC, and :class:`NoisyExplorationAgent`, the ε and OU exploration
+  of the first three (with their configurations' shared fields);
 - :mod:`~pamdp.baselines.common.buffers`, :mod:`~pamdp.baselines.common.noise`,
   :mod:`~pamdp.baselines.common.layers`: the replay buffer, exploration, network pieces.
 """
@@ -23,7 +24,12 @@ from pamdp.baselines.common.layers import (
     trainable_pairs,
 )
 from pamdp.baselines.common.noise import OrnsteinUhlenbeckNoise, epsilon_at
-from pamdp.baselines.common.off_policy import OffPolicyAgent
+from pamdp.baselines.common.off_policy import (
+    NoisyExplorationAgent,
+    NoisyExplorationConfig,
+    OffPolicyAgent,
+    OffPolicyConfig,
+)
 from pamdp.baselines.common.preprocessing import (
     ObservationPipeline,
     StackConfig,
@@ -32,8 +38,11 @@ from pamdp.baselines.common.preprocessing import (
 
 __all__ = [
     "BaselineAgent",
+    "NoisyExplorationAgent",
+    "NoisyExplorationConfig",
     "ObservationPipeline",
     "OffPolicyAgent",
+    "OffPolicyConfig",
     "OrnsteinUhlenbeckNoise",
     "ReplayBuffer",
     "StackConfig",

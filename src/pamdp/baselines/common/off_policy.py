@@ -1,9 +1,11 @@
-"""The off-policy training loop shared by P-DQN, MP-DQN and PA-DDPG."""
+"""The off-policy training loop shared by P-DQN, MP-DQN, PA-DDPG and Hybrid SAC, and the
+ε-greedy and Ornstein-Uhlenbeck exploration of the first three."""
 
 from __future__ import annotations
 
 from abc import abstractmethod
 from collections.abc import Callable
+from dataclasses import dataclass
 from typing import Any, ClassVar
 
 import numpy as np
@@ -12,19 +14,42 @@ import torch
 from pamdp.baselines.common.base import BaselineAgent
 from pamdp.baselines.common.buffers import ReplayBuffer
 from pamdp.baselines.common.noise import OrnsteinUhlenbeckNoise, epsilon_at
+from pamdp.baselines.common.preprocessing import StackConfig
+
+
+@dataclass(frozen=True)
+class OffPolicyConfig(StackConfig):
+    """The fields of every off-policy baseline's configuration (defaults: the reference's
+    Platform settings)."""
+
+    gamma: float = 0.9
+    batch_size: int = 128
+    replay_capacity: int = 10_000
+    #: updates start once the step counter reaches max(batch_size, learning_starts)
+    learning_starts: int = 500
+
+
+@dataclass(frozen=True)
+class NoisyExplorationConfig(OffPolicyConfig):
+    """ε-greedy choice of ``k`` decaying per episode, and OU noise on the chosen parameters."""
+
+    epsilon_final: float = 0.01
+    epsilon_episodes: int = 1000
+    ou_noise: bool = True
+    ou_theta: float = 0.15
+    ou_sigma: float = 1e-4
+    ou_mu: float = 0.0
 
 
 class OffPolicyAgent(BaselineAgent):
-    """The training loop shared by P-DQN, MP-DQN and PA-DDPG (cycraig/MP-DQN's run scripts).
+    """The training loop shared by P-DQN, MP-DQN, PA-DDPG (cycraig/MP-DQN's run scripts) and
+    Hybrid SAC.
 
     Per episode: act on ``s_0``; then repeatedly step the environment, choose the next action
     ``act(s')`` (before the update, as in the reference), store ``(s, k, a, r·scale, s', done)``,
-    do one update once ``t ≥ max(batch_size, learning_starts)``, and shift ``s ← s'``. ε is
-    updated after each episode (:func:`epsilon_at`). Exploration: ε-greedy on the discrete
-    choice; with OU noise on (the default) the parameters are kept and the chosen action's slice
-    of a never-reset OU process is added; with it off, ε-random actions get uniform parameters.
-    Hybrid SAC runs the same loop with its own ``_act`` (a sample of its stochastic policy) and
-    none of the ε or OU exploration.
+    do one update once ``t ≥ max(batch_size, learning_starts)``, and shift ``s ← s'``. How an
+    agent explores is its ``_act``: a sample of Hybrid SAC's stochastic policy, or the ε and OU
+    exploration of :class:`NoisyExplorationAgent`.
     """
 
     #: Attributes (networks, optimisers) whose ``state_dict`` a checkpoint holds.
@@ -38,18 +63,11 @@ class OffPolicyAgent(BaselineAgent):
             getattr(self, name).load_state_dict(state[name])
 
     def _build_off_policy(self, stored_dim: int) -> None:
-        c = self.config
-        self.replay = ReplayBuffer(c.replay_capacity, self.pipeline.dim, stored_dim)
-        self.noise = OrnsteinUhlenbeckNoise(self.layout.dim, c.ou_theta, c.ou_sigma, c.ou_mu)
+        """The replay buffer (``stored_dim`` continuous values per transition) and the loop's
+        state."""
+        self.replay = ReplayBuffer(self.config.replay_capacity, self.pipeline.dim, stored_dim)
         self.num_updates = 0
         self._live: tuple[np.ndarray, int, np.ndarray, np.ndarray] | None = None
-
-    @property
-    def epsilon(self) -> float:
-        """The current ε of the discrete exploration."""
-        return epsilon_at(
-            self.num_episodes, self.config.epsilon_final, self.config.epsilon_episodes
-        )
 
     @abstractmethod
     def _act(self, obs: np.ndarray, explore: bool) -> tuple[int, np.ndarray, np.ndarray]:
@@ -58,15 +76,6 @@ class OffPolicyAgent(BaselineAgent):
     @abstractmethod
     def _update(self) -> None:
         """One gradient update from a replay minibatch."""
-
-    def _explore_parameters(self, k: int, params: np.ndarray) -> np.ndarray:
-        """Add the chosen action's slice of the OU process (every call advances it)."""
-        params = params.copy()
-        if self.config.ou_noise:
-            noise = self.noise.sample(self.rng)
-            s = self.layout.slices[k]
-            params[s] += noise[s]
-        return params
 
     def _train(self, should_stop: Callable[[], bool]) -> None:
         c = self.config
@@ -88,12 +97,10 @@ class OffPolicyAgent(BaselineAgent):
                 self._live = (next_obs, next_k, next_stored, next_params)
 
     def _extra_meta(self) -> dict[str, Any]:
-        return {"num_updates": self.num_updates, "ou_state": self.noise.state.tolist()}
+        return {"num_updates": self.num_updates}
 
     def _load_extra_meta(self, meta: dict[str, Any]) -> None:
         self.num_updates = int(meta.get("num_updates", 0))
-        if "ou_state" in meta:
-            self.noise.state = np.asarray(meta["ou_state"], np.float64)
 
     def _to_tensor(self, array: np.ndarray) -> torch.Tensor:
         return torch.as_tensor(array, dtype=torch.float32, device=self.device)
@@ -103,3 +110,39 @@ class OffPolicyAgent(BaselineAgent):
         out = {k: self._to_tensor(v) for k, v in batch.items() if k != "discrete"}
         out["discrete"] = torch.as_tensor(batch["discrete"], device=self.device)
         return out
+
+
+class NoisyExplorationAgent(OffPolicyAgent):
+    """:class:`OffPolicyAgent` with the exploration of P-DQN, MP-DQN and PA-DDPG: ε-greedy on
+    the discrete choice, ε updated after each episode (:func:`epsilon_at`); with OU noise on
+    (the default) the parameters are kept and the chosen action's slice of a never-reset OU
+    process is added; with it off, ε-random actions get uniform parameters."""
+
+    def _build_off_policy(self, stored_dim: int) -> None:
+        super()._build_off_policy(stored_dim)
+        c = self.config
+        self.noise = OrnsteinUhlenbeckNoise(self.layout.dim, c.ou_theta, c.ou_sigma, c.ou_mu)
+
+    @property
+    def epsilon(self) -> float:
+        """The current ε of the discrete exploration."""
+        return epsilon_at(
+            self.num_episodes, self.config.epsilon_final, self.config.epsilon_episodes
+        )
+
+    def _explore_parameters(self, k: int, params: np.ndarray) -> np.ndarray:
+        """Add the chosen action's slice of the OU process (every call advances it)."""
+        params = params.copy()
+        if self.config.ou_noise:
+            noise = self.noise.sample(self.rng)
+            s = self.layout.slices[k]
+            params[s] += noise[s]
+        return params
+
+    def _extra_meta(self) -> dict[str, Any]:
+        return {**super()._extra_meta(), "ou_state": self.noise.state.tolist()}
+
+    def _load_extra_meta(self, meta: dict[str, Any]) -> None:
+        super()._load_extra_meta(meta)
+        if "ou_state" in meta:
+            self.noise.state = np.asarray(meta["ou_state"], np.float64)
