@@ -9,11 +9,13 @@ or statistics file, the deterministic stub random generator that replaces an env
 from __future__ import annotations
 
 import json
+import math
 from collections.abc import Sequence
 from functools import cache
 from pathlib import Path
 from typing import Any
 
+import gymnasium as gym
 import numpy as np
 import pytest
 
@@ -199,3 +201,39 @@ def assert_float32_within_ulp(
         f"{np.flatnonzero(distance > ulps).tolist()}: got {actual.tolist()}, "
         f"expected {expected32.tolist()}"
     )
+
+
+def check_random_policy_statistics(
+    env_id: str, bounds: Sequence[tuple[np.ndarray, np.ndarray]], row: dict, n_episodes: int
+) -> None:
+    """Play ``n_episodes`` of the uniform random policy that a reference statistics ``row``
+    was recorded with (``k`` uniform over three actions, each parameter uniform within
+    ``bounds``) and check that the mean return, length and frames of an episode are within 4
+    combined standard errors of the reference's."""
+    rng = np.random.default_rng(12345)
+    env = gym.make(env_id)
+    returns, lengths, frames = [], [], []
+    for episode in range(n_episodes):
+        env.reset(seed=episode)
+        episode_return, episode_length, episode_frames = 0.0, 0, 0
+        while True:
+            k = int(rng.integers(0, 3))
+            parameters = [rng.uniform(low, high) for low, high in bounds]
+            _, reward, terminated, truncated, info = env.step((k, parameters))
+            episode_return += reward
+            episode_length += 1
+            episode_frames += info["frames"]
+            if terminated or truncated:
+                break
+        returns.append(episode_return)
+        lengths.append(episode_length)
+        frames.append(episode_frames)
+    for name, values in (("return", returns), ("length", lengths), ("frames", frames)):
+        mean = float(np.mean(values))
+        se = float(np.std(values, ddof=1)) / math.sqrt(len(values))
+        combined_se = math.hypot(se, row[f"{name}_se"])
+        assert abs(mean - row[f"{name}_mean"]) <= 4 * combined_se, (
+            f"{env_id}: mean episode {name} {mean:.5f} vs reference "
+            f"{row[f'{name}_mean']:.5f}: more than 4 combined standard errors "
+            f"({combined_se:.5f})"
+        )

@@ -212,33 +212,7 @@ def test_uniform_random_policy_matches_reference_statistics() -> None:
         for name in ("kickto", "shootgoal1", "shootgoal2")
     ]
     assert [low.shape for low, _ in bounds] == [(2,), (1,), (1,)]
-    rng = np.random.default_rng(12345)
-    env = gym.make("Goal-v0")
-    returns, lengths, frames = [], [], []
-    for episode in range(N_STAT_EPISODES):
-        env.reset(seed=episode)
-        episode_return, episode_length, episode_frames = 0.0, 0, 0
-        while True:
-            k = int(rng.integers(0, 3))
-            parameters = [rng.uniform(low, high) for low, high in bounds]
-            _, reward, terminated, truncated, info = env.step((k, parameters))
-            episode_return += reward
-            episode_length += 1
-            episode_frames += info["frames"]
-            if terminated or truncated:
-                break
-        returns.append(episode_return)
-        lengths.append(episode_length)
-        frames.append(episode_frames)
-
-    for name, values in (("return", returns), ("length", lengths), ("frames", frames)):
-        mean = float(np.mean(values))
-        se = float(np.std(values, ddof=1)) / math.sqrt(len(values))
-        combined_se = math.hypot(se, row[f"{name}_se"])
-        assert abs(mean - row[f"{name}_mean"]) <= 4 * combined_se, (
-            f"mean episode {name} {mean:.5f} vs reference {row[f'{name}_mean']:.5f}: "
-            f"more than 4 combined standard errors ({combined_se:.5f})"
-        )
+    reference.check_random_policy_statistics("Goal-v0", bounds, row, N_STAT_EPISODES)
 
 
 def test_reset_without_seed_keeps_the_generator_and_init_draws_nothing() -> None:
