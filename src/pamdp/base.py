@@ -59,9 +59,10 @@ class PamdpAgent(ABC):
     here in terms of ``predict``).
 
     Subclasses (:class:`pamdp.HybridPolicy`, the baselines) implement the four abstract methods
-    and keep ``eval_history``, the ``(timesteps, Evaluation)`` pairs of the last ``learn`` call,
-    and ``num_timesteps``, the PAMDP steps trained so far. ``tests/test_agent_contract.py``
-    checks the contract on every agent.
+    (and :meth:`close` where they hold something open) and keep ``eval_history``, the
+    ``(timesteps, Evaluation)`` pairs of the last ``learn`` call, and ``num_timesteps``, the
+    PAMDP steps trained so far. ``tests/test_agent_contract.py`` checks the contract on every
+    agent.
     """
 
     eval_history: list[tuple[int, Evaluation]]
@@ -97,6 +98,9 @@ class PamdpAgent(ABC):
     @abstractmethod
     def load(cls, path: str | Path, env: EnvSpec | None = None, **kwargs: Any) -> PamdpAgent:
         """The agent saved at ``path``, acting (and able to go on training) in ``env``."""
+
+    def close(self) -> None:  # noqa: B027  (a hook: most agents hold nothing to close)
+        """Release what the agent holds open, such as its training environments."""
 
     def _observation_batch(self, observation: Any) -> tuple[np.ndarray, bool]:
         """``observation`` as a float32 batch ``(n, obs_dim)``, and whether it was one state.

@@ -26,6 +26,8 @@ class Agent(Protocol):
 
     def predict(self, observation: Any, deterministic: bool = True) -> tuple[Any, Any]: ...
 
+    def close(self) -> None: ...
+
 
 @dataclasses.dataclass(frozen=True)
 class AgentContext:

@@ -337,9 +337,7 @@ def _train_run(
             )
         return RunOutcome("finished", session.write_summary("finished"), resumed_from)
     finally:
-        close = getattr(agent, "close", None)
-        if close is not None:
-            close()
+        agent.close()
 
 
 # --- results table --------------------------------------------------------------------------

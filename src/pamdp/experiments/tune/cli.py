@@ -18,7 +18,7 @@ from optuna.trial import TrialState
 
 from pamdp.experiments.tune.report import write_report
 from pamdp.experiments.tune.settings import AGGREGATES, METRICS, PRUNERS
-from pamdp.experiments.tune.spaces import BASELINE_SAMPLERS, is_baseline
+from pamdp.experiments.tune.spaces import BASELINE_SAMPLERS, check_tuned, is_baseline
 from pamdp.experiments.tune.storage import count_trials, make_storage
 from pamdp.experiments.tune.workers import (
     WorkerError,
@@ -169,18 +169,20 @@ def main(argv: Sequence[str] | None = None) -> int:
         return int(exc.code or 0) if not isinstance(exc.code, str) else 2
     setup_logging(optuna.logging.WARNING if args.quiet else optuna.logging.INFO)
     try:
-        env_wrapper = None if args.env_wrapper in (None, "none") else args.env_wrapper
-        reward_scale = 1.0 if args.reward_scale is None else args.reward_scale
-        if not is_baseline(args.tuned):
+        tuned = check_tuned(args.tuned)
+        if is_baseline(tuned):  # a baseline sees the environment through its own settings
+            env_wrapper = None if args.env_wrapper in (None, "none") else args.env_wrapper
+            reward_scale = 1.0 if args.reward_scale is None else args.reward_scale
+        else:
             env_wrapper, reward_scale = _preset_defaults(
                 args.env, args.env_wrapper, args.reward_scale
             )
     except ValueError as e:
         print(f"pamdp tune: error: {' '.join(str(e).split())}", file=sys.stderr)
         return 2
-    output = Path(args.output or Path("tune") / args.env / args.tuned.lower())
+    output = Path(args.output or Path("tune") / args.env / tuned)
     storage = args.storage or str(output / "study.log")
-    study_name = args.study_name or f"{args.env}-{args.tuned.strip().lower()}"
+    study_name = args.study_name or f"{args.env}-{tuned}"
     status = 0
     try:
         if args.report_only:
@@ -190,7 +192,7 @@ def main(argv: Sequence[str] | None = None) -> int:
                 with _sigterm_interrupts():
                     study = tune(
                         args.env,
-                        args.tuned,
+                        tuned,
                         budget=args.budget,
                         n_trials=args.n_trials,
                         n_seeds=args.seeds,

@@ -202,9 +202,7 @@ class Objective:
             if not pruned:
                 report(s.budget, float(getattr(policy.eval_history[-1][1], s.metric)))
         finally:
-            close = getattr(policy, "close", None)
-            if close is not None:
-                close()
+            policy.close()
         if pruned:
             raise _Pruned(*pruned[0])
         return policy.eval_history[-1][1]
