@@ -127,7 +127,7 @@ def main() -> None:
     from pamdp.presets import load_preset
 
     preset = load_preset(args.env, args.pair, args.preset, path=args.preset_file)
-    steps = args.total_timesteps or preset.n_timesteps or 30_000
+    steps = args.total_timesteps or preset.total_timesteps or 30_000
     agent_kwargs = {"discrete": args.discrete_kwargs, "continuous": args.continuous_kwargs}
     jobs = [
         (args.env, args.pair, seed, steps, args.eval_freq, args.eval_episodes,

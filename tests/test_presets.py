@@ -63,7 +63,7 @@ def test_every_benchmark_has_a_preset_file_and_the_others_the_generic_one():
 @pytest.mark.parametrize(("env_id", "pair", "name"), PAIRS)
 def test_every_packaged_block_builds_its_pair(env_id, pair, name):
     preset = load_preset(env_id, pair, name)
-    assert preset.tuned_pair and preset.n_timesteps and preset.n_timesteps > 0
+    assert preset.tuned_pair and preset.total_timesteps and preset.total_timesteps > 0
     agent = pamdp.HybridPolicy(preset.env_factory(), **preset.policy_kwargs(), seed=0)
     assert agent.observation_space == preset.make_env().observation_space
     for role in ("discrete", "continuous"):
@@ -88,7 +88,7 @@ def test_pair_blocks_merge_over_the_default_block(tmp_path):
             {
                 "default": {"hybrid": {"partner_epsilon": 0.1, "turn_steps": [8, 16]},
                             "continuous": {"gamma": 0.9}},
-                "dqn-sac": {"n_timesteps": 500, "hybrid": {"turn_steps": [4, 4]},
+                "dqn-sac": {"total_timesteps": 500, "hybrid": {"turn_steps": [4, 4]},
                             "continuous": {"batch_size": 32}},
             }
         )
@@ -96,7 +96,7 @@ def test_pair_blocks_merge_over_the_default_block(tmp_path):
     preset = load_preset("Mine-v0", "dqn-sac", path=path)
     assert preset.hybrid == {"partner_epsilon": 0.1, "turn_steps": [4, 4]}
     assert preset.continuous == {"gamma": 0.9, "batch_size": 32}
-    assert preset.n_timesteps == 500 and preset.tuned_pair
+    assert preset.total_timesteps == 500 and preset.tuned_pair
     kwargs = preset.policy_kwargs()
     assert kwargs["turn_steps"] == (4, 4)
     assert kwargs["continuous"] == ("sac", {"gamma": 0.9, "batch_size": 32})
@@ -116,23 +116,23 @@ def test_experimental_blocks_are_apart_from_the_tuned_ones(tmp_path):
             {
                 "default_pair": "dqn-sac",
                 "default": {"hybrid": {"partner_epsilon": 0.1}},
-                "dqn-sac": {"n_timesteps": 500},
-                "experimental": {"ppo-sac": {"n_timesteps": 900, "discrete": {"n_steps": 8}},
-                                 "dqn-sac": {"n_timesteps": 700}},
+                "dqn-sac": {"total_timesteps": 500},
+                "experimental": {"ppo-sac": {"total_timesteps": 900, "discrete": {"n_steps": 8}},
+                                 "dqn-sac": {"total_timesteps": 700}},
             }
         )
     )
     assert set(read_preset_file(path)) == {"default", "dqn-sac"}
     tuned = load_preset("Mine-v0", "ppo-sac", path=path)
-    assert not tuned.tuned_pair and tuned.n_timesteps is None and tuned.discrete == {}
+    assert not tuned.tuned_pair and tuned.total_timesteps is None and tuned.discrete == {}
     trial = load_preset("Mine-v0", "ppo-sac", "experimental", path=path)
-    assert trial.tuned_pair and trial.n_timesteps == 900 and trial.discrete == {"n_steps": 8}
+    assert trial.tuned_pair and trial.total_timesteps == 900 and trial.discrete == {"n_steps": 8}
     assert trial.hybrid == {"partner_epsilon": 0.1}  # the default block applies to both
-    assert load_preset("Mine-v0", "dqn-sac", "experimental", path=path).n_timesteps == 700
-    assert load_preset("Mine-v0", "dqn-sac", path=path).n_timesteps == 500
+    assert load_preset("Mine-v0", "dqn-sac", "experimental", path=path).total_timesteps == 700
+    assert load_preset("Mine-v0", "dqn-sac", path=path).total_timesteps == 500
     # a pair with only a tuned block: experimental falls back to it
-    path.write_text(yaml.safe_dump({"dqn-sac": {"n_timesteps": 500}}))
-    assert load_preset("Mine-v0", "dqn-sac", "experimental", path=path).n_timesteps == 500
+    path.write_text(yaml.safe_dump({"dqn-sac": {"total_timesteps": 500}}))
+    assert load_preset("Mine-v0", "dqn-sac", "experimental", path=path).total_timesteps == 500
 
 
 def test_every_environment_names_its_default_pair():
@@ -174,13 +174,23 @@ def test_a_preset_file_may_still_say_cycle_steps(tmp_path):
     assert preset.policy_kwargs()["turn_steps"] == (8, 16)
 
 
+def test_a_preset_file_may_still_say_n_timesteps(tmp_path):
+    path = tmp_path / "Old-v0.yaml"
+    path.write_text("ppo-sac: {n_timesteps: 1500.0}\n")
+    with pytest.warns(DeprecationWarning, match="n_timesteps is now total_timesteps"):
+        preset = load_preset("Old-v0", "ppo-sac", path=path)
+    assert preset.total_timesteps == 1500
+    with pytest.warns(DeprecationWarning, match="Preset.n_timesteps is now"):
+        assert preset.n_timesteps == 1500
+
+
 @pytest.mark.parametrize(
     ("content", "message"),
     [
         ("ppo-sac: {hybird: {}}", "unknown key 'hybird'"),
         ("ppo-sac: {discrete: [1, 2]}", "discrete must be a mapping"),
-        ("ppo-sac: {n_timesteps: -5}", "n_timesteps must be a positive integer"),
-        ("ppo-sac: {n_timesteps: true}", "n_timesteps must be a positive integer"),
+        ("ppo-sac: {total_timesteps: -5}", "total_timesteps must be a positive integer"),
+        ("ppo-sac: {total_timesteps: true}", "total_timesteps must be a positive integer"),
         ("ppo-sac: {env_wrapper: NoColon}", "env_wrapper must be 'module:Class'"),
         ("ppo-sac: 3", "must be a mapping"),
         ("[1, 2]", "must map 'default' and pair names"),
@@ -189,6 +199,7 @@ def test_a_preset_file_may_still_say_cycle_steps(tmp_path):
         ("experimental: [1]", "experimental: must map pair names"),
         ("experimental: {ppo-sac: {hybird: {}}}", "block 'experimental.ppo-sac': unknown key"),
         ("ppo-sac: {hybrid: {turn_steps: 8, cycle_steps: 8}}", "deprecated name cycle_steps"),
+        ("ppo-sac: {total_timesteps: 8, n_timesteps: 8}", "deprecated name n_timesteps"),
     ],
 )
 def test_malformed_preset_files_are_refused_naming_the_file(tmp_path, content, message):
@@ -204,7 +215,7 @@ def test_the_runner_trains_an_environment_without_a_preset_file_with_the_generic
         cfg = config.apply_preset(compose_train(override))
         generic = load_preset("Navigation-v0", "ppo-sac")
         assert (cfg.discrete.name, cfg.continuous.name) == ("ppo", "sac")
-        assert cfg.total_timesteps == generic.n_timesteps == 50_000
+        assert cfg.total_timesteps == generic.total_timesteps == 50_000
         assert cfg.continuous.kwargs.ent_coef == "auto_0.05"
         assert list(cfg.turn_steps) == [512, 1024] and cfg.partner_epsilon == 0.1
 
@@ -237,7 +248,7 @@ def test_the_runner_fills_in_the_preset_and_explicit_settings_win():
     resolved = config.apply_preset(compose_train("env=goal"))
     preset = load_preset("Goal-v0", "dqn-sac")
     assert resolved.env.wrapper == preset.env_wrapper
-    assert resolved.total_timesteps == preset.n_timesteps
+    assert resolved.total_timesteps == preset.total_timesteps
     assert resolved.turn_steps == preset.hybrid["turn_steps"]
     assert resolved.reward_scale == preset.hybrid["reward_scale"] == 0.02
     assert dict(resolved.continuous.kwargs) == {
@@ -265,7 +276,7 @@ def test_the_runner_fills_in_the_preset_and_explicit_settings_win():
 def test_the_runner_takes_a_preset_file_such_as_a_studys_best_yaml(tmp_path):
     best = tmp_path / "best.yaml"
     best.write_text(
-        "dqn-sac:\n  n_timesteps: 777\n  hybrid: {partner_epsilon: 0.25}\n"
+        "dqn-sac:\n  total_timesteps: 777\n  hybrid: {partner_epsilon: 0.25}\n"
         "  continuous: {tau: 0.02}\n"
     )
     pair = ("env=goal", "discrete=dqn", "continuous=sac")
@@ -340,7 +351,7 @@ def test_tune_trains_in_the_wrapped_environment(tmp_path: Path):
 
 def test_a_preset_may_set_n_envs_and_the_command_line_still_wins(tmp_path, monkeypatch):
     path = tmp_path / "Platform-v0.yaml"
-    path.write_text("ppo-sac: {n_timesteps: 64, hybrid: {n_envs: 2, turn_steps: [8, 8]}}\n")
+    path.write_text("ppo-sac: {total_timesteps: 64, hybrid: {n_envs: 2, turn_steps: [8, 8]}}\n")
     monkeypatch.setattr("pamdp.presets.preset_file", lambda env_id: path)
     resolved = config.apply_preset(compose_train())
     assert resolved.n_envs == 2 and list(resolved.turn_steps) == [8, 8]

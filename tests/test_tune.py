@@ -162,8 +162,8 @@ def test_study_in_journal_file_resumes_and_writes_a_trainable_preset(tmp_path: P
     preset_block = yaml.safe_load(text)
     assert list(preset_block) == ["dqn-sac"]
     entry = preset_block["dqn-sac"]
-    assert list(entry) == ["n_timesteps", "hybrid", "discrete", "continuous"]
-    assert entry["n_timesteps"] == 300
+    assert list(entry) == ["total_timesteps", "hybrid", "discrete", "continuous"]
+    assert entry["total_timesteps"] == 300
     assert list(entry["hybrid"]) == ["turn_steps", "partner_exploration", "partner_epsilon"]
     assert re.search(r"^    turn_steps: \[\d+, \d+\]$", text, re.M)
     assert re.search(r"^      net_arch: \[\d+, \d+\]$", text, re.M)

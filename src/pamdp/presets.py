@@ -7,7 +7,7 @@ partner explores) and the step budget it was tuned for. Four presets exist:
 - ``"tuned"``: read from ``pamdp/hyperparams/<env id>.yaml``. Each file names the environment's
   ``default_pair`` (what ``pamdp train`` trains when no pair is named), has a ``default:`` block
   that applies to every pair of that environment and one block per pair (``ppo-sac:``), merged
-  over the default key by key. Keys of a block: ``n_timesteps``, ``env_wrapper`` (a
+  over the default key by key. Keys of a block: ``total_timesteps``, ``env_wrapper`` (a
   ``module:Class`` wrapper applied to every environment of the run), ``hybrid``
   (:class:`pamdp.HybridPolicy` keyword arguments), ``discrete`` and ``continuous`` (SB3
   keyword arguments). ``pamdp tune`` writes blocks in this format. A pair block at the top
@@ -24,7 +24,7 @@ Example::
     >>> import pamdp
     >>> preset = pamdp.load_preset("Platform-v0", "ppo-sac")
     >>> agent = pamdp.HybridPolicy("Platform-v0", **preset.policy_kwargs(), seed=0)
-    >>> agent.learn(preset.n_timesteps)                                  # doctest: +SKIP
+    >>> agent.learn(preset.total_timesteps)                                  # doctest: +SKIP
 """
 
 from __future__ import annotations
@@ -51,7 +51,7 @@ if TYPE_CHECKING:
 #: The names :func:`load_preset` accepts.
 PRESETS = ("tuned", "experimental", "paper", "none")
 #: The keys a preset block may have.
-BLOCK_KEYS = ("n_timesteps", "env_wrapper", "hybrid", "discrete", "continuous")
+BLOCK_KEYS = ("total_timesteps", "env_wrapper", "hybrid", "discrete", "continuous")
 #: The top-level keys of a preset file that are not blocks.
 FILE_KEYS = ("default_pair", "experimental")
 #: The pair ``pamdp train`` trains on an environment whose preset file names none.
@@ -72,7 +72,7 @@ class Preset:
     :param name: which preset (``"tuned"``, ``"experimental"``, ``"paper"``, ``"none"``).
     :param env_id: the environment.
     :param pair: ``"<discrete>-<continuous>"``, e.g. ``"ppo-sac"``.
-    :param n_timesteps: the PAMDP-step budget the preset was made for, or ``None``.
+    :param total_timesteps: the PAMDP-step budget the preset was made for, or ``None``.
     :param env_wrapper: ``"module:Class"`` of a wrapper for every environment, or ``None``.
     :param hybrid: :class:`pamdp.HybridPolicy` keyword arguments.
     :param discrete: SB3 keyword arguments of the discrete agent.
@@ -85,13 +85,20 @@ class Preset:
     name: str
     env_id: str
     pair: str
-    n_timesteps: int | None = None
+    total_timesteps: int | None = None
     env_wrapper: str | None = None
     hybrid: dict[str, Any] = field(default_factory=dict)
     discrete: dict[str, Any] = field(default_factory=dict)
     continuous: dict[str, Any] = field(default_factory=dict)
     source: Path | None = None
     tuned_pair: bool = False
+
+    @property
+    def n_timesteps(self) -> int | None:
+        """Deprecated name of :attr:`total_timesteps`."""
+        warnings.warn("Preset.n_timesteps is now Preset.total_timesteps.", DeprecationWarning,
+                      stacklevel=2)
+        return self.total_timesteps
 
     @property
     def algorithms(self) -> tuple[str, str]:
@@ -258,6 +265,13 @@ def _check_block(path: Path, pair: str, block: Any) -> None:
     where = f"{path}, block {pair!r}"
     if not isinstance(block, dict):
         raise ValueError(f"{where}: must be a mapping of {list(BLOCK_KEYS)}.")
+    if "n_timesteps" in block:  # rl-zoo3's name, and pamdp's before 0.2
+        if "total_timesteps" in block:
+            raise ValueError(f"{where}: sets total_timesteps and its deprecated name "
+                             "n_timesteps; keep total_timesteps.")
+        warnings.warn(f"{where}: n_timesteps is now total_timesteps.", DeprecationWarning,
+                      stacklevel=2)
+        block["total_timesteps"] = block.pop("n_timesteps")
     unknown = sorted(set(block) - set(BLOCK_KEYS))
     if unknown:
         raise ValueError(f"{where}: unknown key {unknown[0]!r}; a block has {list(BLOCK_KEYS)}.")
@@ -272,9 +286,9 @@ def _check_block(path: Path, pair: str, block: Any) -> None:
         warnings.warn(f"{where}: hybrid.cycle_steps is now hybrid.turn_steps.",
                       DeprecationWarning, stacklevel=2)
         hybrid["turn_steps"] = hybrid.pop("cycle_steps")
-    if block.get("n_timesteps") is not None:
+    if block.get("total_timesteps") is not None:
         try:  # 1e5 in a file is a float; the budget goes on as an int
-            block["n_timesteps"] = positive_int("n_timesteps", block["n_timesteps"])
+            block["total_timesteps"] = positive_int("total_timesteps", block["total_timesteps"])
         except ValueError as e:
             raise ValueError(f"{where}: {e}") from None
     wrapper = block.get("env_wrapper")

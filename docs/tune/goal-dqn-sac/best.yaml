@@ -1,7 +1,7 @@
 # Tuned by `pamdp tune` (Goal-v0-dqn-sac, trial 2, objective=0.64, budget 40000, seeds 1)
 # env Goal-v0, objective = final success_rate
 dqn-sac:
-  n_timesteps: 40000
+  total_timesteps: 40000
   env_wrapper: pamdp.wrappers.goal_features:scaled_goal_features
   hybrid:
     turn_steps: [2048, 2048]

@@ -1,7 +1,7 @@
 # Tuned by `pamdp tune` (Goal-v0-ppo-sac, trial 0, objective=0, budget 40000, seeds 1)
 # env Goal-v0, objective = final success_rate
 ppo-sac:
-  n_timesteps: 40000
+  total_timesteps: 40000
   env_wrapper: pamdp.wrappers.goal_features:scaled_goal_features
   hybrid:
     turn_steps: [1024, 2048]

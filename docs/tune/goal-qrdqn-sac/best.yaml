@@ -1,7 +1,7 @@
 # Tuned by `pamdp tune` (Goal-v0-qrdqn-sac, trial 0, objective=0.58, budget 40000, seeds 1)
 # env Goal-v0, objective = final success_rate
 qrdqn-sac:
-  n_timesteps: 40000
+  total_timesteps: 40000
   env_wrapper: pamdp.wrappers.goal_features:scaled_goal_features
   hybrid:
     turn_steps: [1024, 2048]

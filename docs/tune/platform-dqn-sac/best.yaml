@@ -1,7 +1,7 @@
 # Tuned by `pamdp tune` (Platform-v0-dqn-sac, trial 0, objective=1, budget 30000, seeds 1)
 # env Platform-v0, objective = final mean_return
 dqn-sac:
-  n_timesteps: 30000
+  total_timesteps: 30000
   hybrid:
     turn_steps: [1024, 2048]
     partner_exploration: both

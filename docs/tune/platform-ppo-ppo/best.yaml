@@ -1,7 +1,7 @@
 # Tuned by `pamdp tune` (Platform-v0-ppo-ppo, trial 9, objective=0.986444, budget 60000, seeds 1)
 # env Platform-v0, objective = final mean_return
 ppo-ppo:
-  n_timesteps: 60000
+  total_timesteps: 60000
   hybrid:
     turn_steps: [1024, 2048]
     partner_exploration: both

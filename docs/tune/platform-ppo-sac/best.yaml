@@ -1,7 +1,7 @@
 # Tuned by `pamdp tune` (Platform-v0-ppo-sac, trial 5, objective=0.877371, budget 20000, seeds 1)
 # env Platform-v0, objective = final mean_return
 ppo-sac:
-  n_timesteps: 20000
+  total_timesteps: 20000
   hybrid:
     turn_steps: [512, 1536]
     partner_exploration: discrete

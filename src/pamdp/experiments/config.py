@@ -119,7 +119,7 @@ def apply_preset(cfg: DictConfig) -> DictConfig:
             f"preset={name!r} is unknown; choose one of {list(PRESETS)} or give a preset file "
             "(a path ending in .yaml)."
         )
-    n_timesteps = None
+    total_timesteps = None
     if uses_pair(resolved.algo.name):
         pair = Pair(resolved.discrete.name, resolved.continuous.name).id
         try:
@@ -142,9 +142,9 @@ def apply_preset(cfg: DictConfig) -> DictConfig:
                 resolved[key] = preset.hybrid[key]
         if resolved.env.get("wrapper") is None and preset.env_wrapper is not None:
             resolved.env.wrapper = preset.env_wrapper
-        n_timesteps = preset.n_timesteps
+        total_timesteps = preset.total_timesteps
     if resolved.total_timesteps is None:
-        resolved.total_timesteps = n_timesteps or DEFAULT_TIMESTEPS
+        resolved.total_timesteps = total_timesteps or DEFAULT_TIMESTEPS
     if resolved.n_envs is None:
         resolved.n_envs = 1
     return resolved

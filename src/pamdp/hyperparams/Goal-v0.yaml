@@ -13,7 +13,7 @@ default:
     reward_scale: 0.02
 # dqn-sac: the best trial of the pamdp tune study docs/tune/goal-dqn-sac/, trained for 150,000 steps.
 dqn-sac:
-  n_timesteps: 150000
+  total_timesteps: 150000
   hybrid:
     turn_steps: [2048, 2048]
     partner_exploration: both
@@ -47,7 +47,7 @@ dqn-sac:
 experimental:
   # ppo-sac: hand-set, the SAC settings of the public single-file Hybrid-SAC for Goal.
   ppo-sac:
-    n_timesteps: 150000
+    total_timesteps: 150000
     discrete:
       gamma: 0.95
       n_steps: 512
@@ -65,6 +65,6 @@ experimental:
         net_arch: [256]
   # ppo-ppo: hand-set (SB3 defaults, discrete entropy bonus).
   ppo-ppo:
-    n_timesteps: 400000
+    total_timesteps: 400000
     discrete:
       ent_coef: 0.01

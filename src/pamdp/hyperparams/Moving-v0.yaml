@@ -10,7 +10,7 @@ default:
 experimental:
   # ppo-sac: hand-set, Platform's ppo-sac block.
   ppo-sac:
-    n_timesteps: 30000
+    total_timesteps: 30000
     discrete:
       n_steps: 512
       batch_size: 64

@@ -8,7 +8,7 @@ default:
     turn_steps: [512, 1024]
 # ppo-sac: hand-set (SAC's entropy coefficient starts at 0.05: a whole episode returns at most 1).
 ppo-sac:
-  n_timesteps: 45000
+  total_timesteps: 45000
   discrete:
     n_steps: 512
     batch_size: 64
@@ -21,7 +21,7 @@ ppo-sac:
 experimental:
   # dqn-sac: the best trial of the pamdp tune study docs/tune/platform-dqn-sac/.
   dqn-sac:
-    n_timesteps: 30000
+    total_timesteps: 30000
     hybrid:
       turn_steps: [1024, 2048]
       partner_exploration: both
@@ -53,7 +53,7 @@ experimental:
         net_arch: [256, 256]
   # ppo-ppo: the best trial of the pamdp tune study docs/tune/platform-ppo-ppo/.
   ppo-ppo:
-    n_timesteps: 60000
+    total_timesteps: 60000
     hybrid:
       turn_steps: [1024, 2048]
       partner_exploration: both

@@ -11,7 +11,7 @@ default:
 # ppo-sac: Platform's ppo-sac block without its budget. SAC's entropy coefficient starts at 0.05
 # instead of SB3's 1.0, which would drown rewards of order 1 for the first ~10,000 updates.
 ppo-sac:
-  n_timesteps: 50000
+  total_timesteps: 50000
   discrete:
     n_steps: 512
     batch_size: 64

@@ -11,7 +11,7 @@ exactly, and its ``preset`` user attr lists the fixed keys.
 
 The study's ``env_wrapper`` and ``reward_scale`` apply to this trial as to every other (by
 default they are the preset's), and its budget is the study's, not the block's
-``n_timesteps``.
+``total_timesteps``.
 """
 
 from __future__ import annotations

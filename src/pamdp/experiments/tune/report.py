@@ -79,7 +79,7 @@ def preset_yaml(study: optuna.Study, trial: FrozenTrial | None = None) -> str:
         body = {"algo": settings["pair"], "total_timesteps": settings["budget"],
                 "kwargs": hyper["algo"]}
         return header + yaml.dump(body, Dumper=_PresetDumper, sort_keys=False)
-    entry: dict[str, Any] = {"n_timesteps": settings["budget"]}
+    entry: dict[str, Any] = {"total_timesteps": settings["budget"]}
     if settings.get("env_wrapper"):
         entry["env_wrapper"] = settings["env_wrapper"]
     entry.update(hyper)
