@@ -20,6 +20,7 @@ import pytest
 import yaml
 from optuna.trial import TrialState
 
+import pamdp.presets
 from pamdp.algos import algorithm_names
 from pamdp.evaluation import Evaluation
 from pamdp.experiments import tune as T
@@ -28,7 +29,7 @@ from pamdp.experiments.tune.preset import PRESET_ATTR
 from pamdp.experiments.tune.settings import make_settings
 from pamdp.experiments.tune.storage import HEARTBEAT_ATTR, WORKER_ATTR, worker_identity
 from pamdp.hybrid import HybridPolicy
-from pamdp.presets import preset_file
+from pamdp.presets import GENERIC_PRESET_FILE, env_preset_file, load_preset
 
 ENV = "PamdpBandit-v0"
 # Tiny but real: 3-step episodes, a few hundred PAMDP steps per trial.
@@ -62,7 +63,7 @@ def fast_preset(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> Path:
     path = tmp_path / "preset" / f"{ENV}.yaml"
     path.parent.mkdir()
     path.write_text(FAST_PRESET)
-    monkeypatch.setattr(preset, "preset_file", lambda env_id: path)
+    monkeypatch.setattr(preset, "env_preset_file", lambda env_id: path)
     return path
 
 
@@ -212,7 +213,7 @@ def test_the_cli_learns_from_what_the_presets_learn_from(
         "  env_wrapper: gymnasium.wrappers:RecordEpisodeStatistics\n"
         "  hybrid: {reward_scale: 0.5}\n"
     )
-    monkeypatch.setattr(cli, "preset_file", lambda env_id: preset)
+    monkeypatch.setattr(cli, "env_preset_file", lambda env_id: preset)
     common = ["--env", ENV, "--pair", "ppo-ppo", "--n-trials", "1", "--total-timesteps", "300",
               "--eval-freq", "150", "--eval-episodes", "3", "--device", "cpu", "--quiet",
               "--seeds", "1"]
@@ -418,7 +419,7 @@ def test_preset_values_map_onto_the_search_space(monkeypatch: pytest.MonkeyPatch
     """Platform's dqn-sac block (an experimental one: the pair has no tuned block) lies inside
     the space: its parameters rebuild it exactly, also where two parameters make one kwarg
     (turn_steps, DQN's gradient_steps)."""
-    monkeypatch.setattr(preset, "preset_file", preset_file)  # the packaged presets
+    monkeypatch.setattr(preset, "env_preset_file", env_preset_file)  # the packaged presets
     hyper, source = preset.preset_hyperparams("Platform-v0", "dqn-sac")
     assert source == "Platform-v0.yaml, experimental block dqn-sac"
     params, fixed = preset.space_params("dqn-sac", hyper)
@@ -485,11 +486,22 @@ def test_trial_0_trains_the_preset_block_and_the_report_compares_it(
 def test_a_study_without_a_preset_file_has_no_preset_trial(
     tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
-    monkeypatch.setattr(preset, "preset_file", lambda env_id: tmp_path / "none.yaml")
+    monkeypatch.setattr(preset, "env_preset_file", lambda env_id: tmp_path / "none.yaml")
     study = T.tune(ENV, "ppo-ppo", n_trials=1, **FAST)
     assert PRESET_ATTR not in study.trials[0].user_attrs
     T.write_report(study, tmp_path / "out")
     assert "No preset trial" in (tmp_path / "out" / "report.md").read_text()
+
+
+def test_an_environment_without_a_preset_file_starts_from_the_generic_block(
+    monkeypatch: pytest.MonkeyPatch, tmp_path: Path
+) -> None:
+    monkeypatch.setattr(preset, "env_preset_file", env_preset_file)  # not the fast preset
+    monkeypatch.setattr(pamdp.presets, "preset_file", lambda env_id: tmp_path / "none.yaml")
+    hyper, source = preset.preset_hyperparams(ENV, "ppo-sac")
+    generic = load_preset(ENV, "ppo-sac")
+    assert source == f"{GENERIC_PRESET_FILE}, block ppo-sac"
+    assert hyper["discrete"] == generic.discrete and hyper["continuous"] == generic.continuous
 
 
 # --- pruning and failures -----------------------------------------------------------------

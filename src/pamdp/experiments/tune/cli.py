@@ -26,7 +26,7 @@ from pamdp.experiments.tune.workers import (
     setup_logging,
     tune,
 )
-from pamdp.presets import preset_file, read_preset_file
+from pamdp.presets import env_preset_file, read_preset_file
 
 _log = logging.getLogger("pamdp.tune")
 
@@ -238,11 +238,12 @@ def _preset_defaults(
     env_id: str, env_wrapper: str | None, reward_scale: float | None
 ) -> tuple[str | None, float]:
     """The wrapper and reward scale of a study: as given, else those of the ``default:`` block
-    of ``env_id``'s preset file, so that a study learns from what the presets learn from (Goal:
-    the scaled 17 features, reward / 50). ``env_wrapper="none"`` asks for no wrapper."""
+    of ``env_id``'s preset file (the generic one where it has none), so that a study learns
+    from what the presets learn from (Goal: the scaled 17 features, reward / 50).
+    ``env_wrapper="none"`` asks for no wrapper."""
     default: dict[str, Any] = {}
     if env_wrapper is None or reward_scale is None:
-        path = preset_file(env_id)
+        path = env_preset_file(env_id)
         if path.exists():
             default = read_preset_file(path).get("default", {})
     if env_wrapper is None:

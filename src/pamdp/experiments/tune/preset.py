@@ -33,7 +33,7 @@ from pamdp.experiments.tune.spaces import (
     parse_pair,
     sample_hybrid,
 )
-from pamdp.presets import load_preset, preset_file
+from pamdp.presets import env_preset_file, load_preset
 
 #: The user attr of the trial that trains the preset block: ``{"source", "hyperparams",
 #: "fixed"}``; retries of the trial keep it.
@@ -46,11 +46,12 @@ def preset_hyperparams(env_id: str, pair: str) -> tuple[dict[str, dict[str, Any]
     """The pair's ``preset=tuned`` kwargs on ``env_id`` (its ``experimental`` block where it
     has no tuned one) as a trial takes them
     (``{"hybrid": ..., "discrete": ..., "continuous": ...}``), and where they come from;
-    ``None`` if the environment has no preset file.
+    ``None`` if there is no preset file. An environment without a file of its own gets the
+    generic one's (:func:`pamdp.presets.env_preset_file`), as ``preset=tuned`` does.
 
     :raises ValueError: if the preset file is malformed.
     """
-    path = preset_file(env_id)
+    path = env_preset_file(env_id)
     if not path.exists():
         return None
     preset, section = load_preset(env_id, pair, "tuned", path=path), "block"
