@@ -1,11 +1,32 @@
 # Presets for Platform-v0 (pamdp.presets). Figures of every block: docs, Results. Check a block with
 #   python benchmarks/learning.py --env Platform-v0 --pair PAIR --first-seed 100 --seeds 10
-default_pair: ppo-sac
+default_pair: dqn-sac
 default:
   hybrid:
     partner_exploration: discrete
     partner_epsilon: 0.1
     turn_steps: [512, 1024]
+# dqn-sac: hand-set (DQN's ε stays at 0.1 so it keeps trying every action before the last gap; both
+# learning rates anneal to 0 over the second half). Development seeds 3, 4, 5, 7 (docs/platform-last-gap.md).
+dqn-sac:
+  total_timesteps: 45000
+  discrete:
+    learning_rate: anneal_1e-3_0.5
+    buffer_size: 50000
+    learning_starts: 500
+    batch_size: 64
+    train_freq: 4
+    gradient_steps: 1
+    target_update_interval: 500
+    exploration_fraction: 0.5
+    exploration_final_eps: 0.1
+    policy_kwargs:
+      net_arch: [64, 64]
+  continuous:
+    learning_rate: anneal_3e-4_0.5
+    ent_coef: auto_0.05
+    policy_kwargs:
+      net_arch: [64, 64]
 # ppo-sac: hand-set (SAC's entropy coefficient starts at 0.05: a whole episode returns at most 1).
 ppo-sac:
   total_timesteps: 45000
@@ -19,38 +40,6 @@ ppo-sac:
       net_arch: [64, 64]
 # Blocks that have not met a floor on fresh seeds (preset=experimental).
 experimental:
-  # dqn-sac: the best trial of the pamdp tune study docs/tune/platform-dqn-sac/.
-  dqn-sac:
-    total_timesteps: 30000
-    hybrid:
-      turn_steps: [1024, 2048]
-      partner_exploration: both
-      partner_epsilon: 0.3
-    discrete:
-      learning_rate: 0.0015703271020854363
-      gamma: 0.99
-      batch_size: 64
-      buffer_size: 100000
-      learning_starts: 0
-      train_freq: 16
-      gradient_steps: 4
-      exploration_fraction: 0.45672439283510774
-      exploration_final_eps: 0.13117093223147822
-      target_update_interval: 10000
-      policy_kwargs:
-        net_arch: [256, 256]
-    continuous:
-      learning_rate: 0.00033949722422667934
-      gamma: 0.99
-      batch_size: 512
-      buffer_size: 1000000
-      learning_starts: 5000
-      train_freq: 16
-      gradient_steps: 16
-      tau: 0.02
-      ent_coef: 0.01
-      policy_kwargs:
-        net_arch: [256, 256]
   # ppo-ppo: the best trial of the pamdp tune study docs/tune/platform-ppo-ppo/.
   ppo-ppo:
     total_timesteps: 60000
