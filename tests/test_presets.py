@@ -136,8 +136,8 @@ def test_experimental_blocks_are_apart_from_the_tuned_ones(tmp_path):
 
 
 def test_every_environment_names_its_default_pair():
-    assert default_pair("Platform-v0") == "ppo-sac"
-    assert default_pair("Goal-v0") == "dqn-sac"
+    assert default_pair("Platform-v0") == default_pair("Goal-v0") == "dqn-sac"
+    assert default_pair("Navigation-v0") == "ppo-sac"  # the generic preset's
     assert default_pair("mypackage:Unknown-v0") == default_pair("Unknown-v0") == DEFAULT_PAIR
     for path in PACKAGED:
         discrete, continuous = default_pair(path.stem).split("-")
@@ -232,7 +232,7 @@ def test_unknown_presets_pairs_and_environments_are_refused():
 
 # --- the runner ---------------------------------------------------------------------------------
 def test_the_runner_trains_the_environments_default_pair_unless_one_is_named():
-    for env, pair in (("platform", "ppo-sac"), ("goal", "dqn-sac")):
+    for env, pair in (("platform", "dqn-sac"), ("navigation", "ppo-sac"), ("goal", "dqn-sac")):
         cfg = compose_train(f"env={env}")
         assert f"{cfg.discrete.name}-{cfg.continuous.name}" == pair
         assert cfg.algo.label == f"hybrid-{pair}"

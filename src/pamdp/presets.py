@@ -22,7 +22,7 @@ partner explores) and the step budget it was tuned for. Four presets exist:
 Example::
 
     >>> import pamdp
-    >>> preset = pamdp.load_preset("Platform-v0", "ppo-sac")
+    >>> preset = pamdp.load_preset("Platform-v0", "dqn-sac")
     >>> agent = pamdp.HybridPolicy("Platform-v0", **preset.policy_kwargs(), seed=0)
     >>> agent.learn(preset.total_timesteps)                                  # doctest: +SKIP
 """

@@ -6,8 +6,8 @@ default:
     partner_exploration: discrete
     partner_epsilon: 0.1
     turn_steps: [512, 1024]
-# dqn-sac: hand-set (DQN's ε stays at 0.1 so it keeps trying every action before the last gap; both
-# learning rates anneal to 0 over the second half). Development seeds 3, 4, 5, 7 (docs/platform-last-gap.md).
+# dqn-sac: hand-set (DQN's ε stays at 0.1, so it keeps trying every action before the last gap;
+# both learning rates anneal over the second half), docs/platform-last-gap.md.
 dqn-sac:
   total_timesteps: 45000
   discrete:
@@ -16,7 +16,7 @@ dqn-sac:
     learning_starts: 500
     batch_size: 64
     train_freq: 4
-    gradient_steps: 1
+    gradient_steps: 2
     target_update_interval: 500
     exploration_fraction: 0.5
     exploration_final_eps: 0.1
@@ -27,19 +27,19 @@ dqn-sac:
     ent_coef: auto_0.05
     policy_kwargs:
       net_arch: [64, 64]
-# ppo-sac: hand-set (SAC's entropy coefficient starts at 0.05: a whole episode returns at most 1).
-ppo-sac:
-  total_timesteps: 45000
-  discrete:
-    n_steps: 512
-    batch_size: 64
-    ent_coef: 0.01
-  continuous:
-    ent_coef: auto_0.05
-    policy_kwargs:
-      net_arch: [64, 64]
 # Blocks that have not met a floor on fresh seeds (preset=experimental).
 experimental:
+  # ppo-sac: hand-set (SAC's entropy coefficient starts at 0.05: a whole episode returns at most 1).
+  ppo-sac:
+    total_timesteps: 45000
+    discrete:
+      n_steps: 512
+      batch_size: 64
+      ent_coef: 0.01
+    continuous:
+      ent_coef: auto_0.05
+      policy_kwargs:
+        net_arch: [64, 64]
   # ppo-ppo: the best trial of the pamdp tune study docs/tune/platform-ppo-ppo/.
   ppo-ppo:
     total_timesteps: 60000
