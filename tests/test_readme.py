@@ -19,8 +19,8 @@ def test_readme_example_runs(tmp_path, monkeypatch):
     namespace: dict = {}
     exec(compile(example, str(README), "exec"), namespace)
     action = namespace["action"]
-    assert namespace["agent"].num_timesteps == 512  # PPO's first turn is one whole 512-step rollout
-    assert (tmp_path / "platform_ppo_sac.zip").exists()
+    assert namespace["agent"].num_timesteps == 300  # DQN's and SAC's turns end on the budget
+    assert (tmp_path / "platform_dqn_sac.zip").exists()
     assert isinstance(action[0], int) and len(action[1]) == 3
 
 

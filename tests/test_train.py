@@ -335,6 +335,9 @@ def test_ctrl_c_ends_with_one_line_and_an_interrupted_run_that_resumes(tmp_path:
         stdout=subprocess.DEVNULL,
         stderr=subprocess.PIPE,
         text=True,
+        # A test run started in the background (`cmd &`) inherits an ignored SIGINT, and Python
+        # then keeps ignoring it: give the run the terminal's default, as for a user's Ctrl-C.
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
     )
     try:
         wait_for_checkpoint(process, run_dir, 250)

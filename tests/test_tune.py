@@ -416,18 +416,24 @@ def test_a_study_from_before_the_aggregate_resumes_as_the_mean(tmp_path: Path) -
 
 # --- the preset block as trial 0 ----------------------------------------------------------
 def test_preset_values_map_onto_the_search_space(monkeypatch: pytest.MonkeyPatch) -> None:
-    """Platform's dqn-sac block (an experimental one: the pair has no tuned block) lies inside
-    the space: its parameters rebuild it exactly, also where two parameters make one kwarg
-    (turn_steps, DQN's gradient_steps)."""
+    """Platform's ppo-ppo block (an experimental one, from a study) lies inside the space: its
+    parameters rebuild it exactly, also where two parameters make one kwarg (turn_steps)."""
     monkeypatch.setattr(preset, "env_preset_file", env_preset_file)  # the packaged presets
-    hyper, source = preset.preset_hyperparams("Platform-v0", "dqn-sac")
-    assert source == "Platform-v0.yaml, experimental block dqn-sac"
-    params, fixed = preset.space_params("dqn-sac", hyper)
+    hyper, source = preset.preset_hyperparams("Platform-v0", "ppo-ppo")
+    assert source == "Platform-v0.yaml, experimental block ppo-ppo"
+    params, fixed = preset.space_params("ppo-ppo", hyper)
     assert fixed == {}
-    rebuilt = T.sample_hyperparams(optuna.trial.FixedTrial(params), "dqn-sac")
+    rebuilt = T.sample_hyperparams(optuna.trial.FixedTrial(params), "ppo-ppo")
     for role in ("hybrid", "discrete", "continuous"):
         assert {k: rebuilt[role][k] for k in hyper[role]} == hyper[role], role
-    assert params["hybrid.continuous_share"] == 2 and params["discrete.subsample_steps"] == 4
+    assert params["hybrid.continuous_share"] == 2
+    # The hand-set dqn-sac block: its annealed learning rates and off-grid DQN sizes are fixed.
+    hyper, source = preset.preset_hyperparams("Platform-v0", "dqn-sac")
+    assert source == "Platform-v0.yaml, block dqn-sac"
+    params, fixed = preset.space_params("dqn-sac", hyper)
+    assert fixed["discrete.learning_rate"] == "anneal_1e-3_0.5"
+    assert fixed["continuous.learning_rate"] == "anneal_3e-4_0.5"
+    assert params["discrete.subsample_steps"] == 2  # train_freq 4 / gradient_steps 2
     # Keys the block leaves out take the algorithm's defaults (SB3's PPO: 3e-4, gamma 0.99).
     hyper, _ = preset.preset_hyperparams("Platform-v0", "ppo-sac")
     params, fixed = preset.space_params("ppo-sac", hyper)
