@@ -261,31 +261,32 @@ def _read_file(path: str | Path) -> dict[str, Any]:
     return blocks
 
 
+def _rename(mapping: dict[str, Any], old: str, new: str, where: str, section: str = "") -> None:
+    """Read ``mapping[old]``, a deprecated name, as ``mapping[new]`` (with a warning); refuse
+    a mapping that sets both."""
+    if old not in mapping:
+        return
+    if new in mapping:
+        sets = f"{section} sets" if section else "sets"
+        raise ValueError(f"{where}: {sets} {new} and its deprecated name {old}; keep {new}.")
+    prefix = f"{section}." if section else ""
+    warnings.warn(f"{where}: {prefix}{old} is now {prefix}{new}.", DeprecationWarning,
+                  stacklevel=3)
+    mapping[new] = mapping.pop(old)
+
+
 def _check_block(path: Path, pair: str, block: Any) -> None:
     where = f"{path}, block {pair!r}"
     if not isinstance(block, dict):
         raise ValueError(f"{where}: must be a mapping of {list(BLOCK_KEYS)}.")
-    if "n_timesteps" in block:  # rl-zoo3's name, and pamdp's before 0.2
-        if "total_timesteps" in block:
-            raise ValueError(f"{where}: sets total_timesteps and its deprecated name "
-                             "n_timesteps; keep total_timesteps.")
-        warnings.warn(f"{where}: n_timesteps is now total_timesteps.", DeprecationWarning,
-                      stacklevel=2)
-        block["total_timesteps"] = block.pop("n_timesteps")
+    _rename(block, "n_timesteps", "total_timesteps", where)  # rl-zoo3's name, pamdp's before 0.2
     unknown = sorted(set(block) - set(BLOCK_KEYS))
     if unknown:
         raise ValueError(f"{where}: unknown key {unknown[0]!r}; a block has {list(BLOCK_KEYS)}.")
     for key in ("hybrid", "discrete", "continuous"):
         if not isinstance(block.get(key, {}), dict):
             raise ValueError(f"{where}: {key} must be a mapping of keyword arguments.")
-    hybrid = block.get("hybrid") or {}
-    if "cycle_steps" in hybrid:
-        if "turn_steps" in hybrid:
-            raise ValueError(f"{where}: hybrid sets turn_steps and its deprecated name "
-                             "cycle_steps; keep turn_steps.")
-        warnings.warn(f"{where}: hybrid.cycle_steps is now hybrid.turn_steps.",
-                      DeprecationWarning, stacklevel=2)
-        hybrid["turn_steps"] = hybrid.pop("cycle_steps")
+    _rename(block.get("hybrid") or {}, "cycle_steps", "turn_steps", where, "hybrid")
     if block.get("total_timesteps") is not None:
         try:  # 1e5 in a file is a float; the budget goes on as an int
             block["total_timesteps"] = positive_int("total_timesteps", block["total_timesteps"])
