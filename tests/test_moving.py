@@ -426,7 +426,12 @@ def test_the_config_group_entries_compose(group: str, env_id: str, algo: str) ->
         cfg = compose("train", overrides=[f"env={group}", f"algo={algo}"])  # preset=tuned
     cfg = train.apply_preset(cfg)
     train.check_config(cfg)
-    assert cfg.env.id == env_id and cfg.env.wrapper is None
+    assert cfg.env.id == env_id
+    if algo == "hybrid":  # the preset's pair, in the agent's frame
+        assert (cfg.discrete.name, cfg.continuous.name) == ("ppo", "ppo")
+        assert cfg.env.wrapper == "pamdp.wrappers.target_frame:TargetFrameObservation"
+    else:  # baselines observe the environment as published
+        assert cfg.env.wrapper is None
 
 
 @pytest.mark.slow
@@ -460,3 +465,31 @@ def test_pamdp_train_runs_on_them_and_pamdp_enjoy_records_them(
     assert recorded and int(recorded[1]) >= 2  # the reset frame and one per step
     # (the GIF writer merges identical consecutive frames, so fewer may be read back)
     assert iio.imread(gif).shape[1:3] == (400, 400)
+
+
+@pytest.mark.parametrize("env_id", ["Moving-v0", "Sliding-v0"])
+def test_target_frame_observation_faces_the_target_in_one_turn(env_id: str) -> None:
+    from pamdp.wrappers.target_frame import TargetFrameObservation
+
+    env = TargetFrameObservation(gym.make(env_id))
+    for seed in range(20):
+        obs, _ = env.reset(seed=seed)
+        assert obs.shape == (13,) and obs in env.observation_space
+        x, y, _, cos_heading, sin_heading, target_x, target_y, distance = obs[:8]
+        forward, left, bearing = obs[10:].astype(np.float64)
+        assert math.hypot(forward, left) == pytest.approx(distance, abs=1e-5)
+        heading = math.atan2(sin_heading, cos_heading)
+        toward = math.atan2(target_y - y, target_x - x)
+        turn = math.remainder(toward - heading, 2 * math.pi)
+        assert bearing * math.pi == pytest.approx(turn, abs=1e-5)
+        if abs(bearing) <= 0.5:  # one TURN with parameter 2·bearing leaves the target dead ahead
+            obs, *_ = env.step((1, (np.zeros(1), np.array([2 * bearing]), np.zeros(0))))
+            assert obs[12] == pytest.approx(0.0, abs=1e-4)
+            assert obs[11] == pytest.approx(0.0, abs=1e-4) and obs[10] > 0
+
+
+def test_target_frame_observation_refuses_another_observation() -> None:
+    from pamdp.wrappers.target_frame import TargetFrameObservation
+
+    with pytest.raises(TypeError, match="10-dimensional observation"):
+        TargetFrameObservation(gym.make("Platform-v0"))
