@@ -474,9 +474,10 @@ def test_target_frame_observation_faces_the_target_in_one_turn(env_id: str) -> N
     env = TargetFrameObservation(gym.make(env_id))
     for seed in range(20):
         obs, _ = env.reset(seed=seed)
-        assert obs.shape == (13,) and obs in env.observation_space
+        assert obs.shape == (15,) and obs in env.observation_space
         x, y, _, cos_heading, sin_heading, target_x, target_y, distance = obs[:8]
-        forward, left, bearing = obs[10:].astype(np.float64)
+        forward, left, bearing = obs[10:13].astype(np.float64)
+        assert obs[13] == obs[14] == 0.0  # at rest
         assert math.hypot(forward, left) == pytest.approx(distance, abs=1e-5)
         heading = math.atan2(sin_heading, cos_heading)
         toward = math.atan2(target_y - y, target_x - x)
@@ -486,6 +487,28 @@ def test_target_frame_observation_faces_the_target_in_one_turn(env_id: str) -> N
             obs, *_ = env.step((1, (np.zeros(1), np.array([2 * bearing]), np.zeros(0))))
             assert obs[12] == pytest.approx(0.0, abs=1e-4)
             assert obs[11] == pytest.approx(0.0, abs=1e-4) and obs[10] > 0
+
+
+@pytest.mark.parametrize(("env_id", "sideways"), [("Moving-v0", False), ("Sliding-v0", True)])
+def test_target_frame_observation_shows_the_velocity_the_heading_hides(
+    env_id: str, sideways: bool
+) -> None:
+    from pamdp.wrappers.target_frame import TargetFrameObservation
+
+    env = TargetFrameObservation(gym.make(env_id))
+    env.reset(seed=3)
+    none, one = np.zeros(0), np.ones(1)
+    obs, *_ = env.step((0, (0.8 * one, 0 * one, none)))  # accelerate to s = 0.4
+    assert obs[13] == pytest.approx(0.4, rel=1e-3) and obs[14] == pytest.approx(0.0, abs=1e-3)
+    obs, *_ = env.step((1, (0 * one, 1 * one, none)))  # turn left by a quarter turn
+    speed = float(obs[2])
+    assert math.hypot(obs[13], obs[14]) == pytest.approx(speed, rel=1e-3)
+    if sideways:  # the momentum keeps its direction: it now points to the agent's right
+        assert obs[13] == pytest.approx(0.0, abs=1e-3) and obs[14] == pytest.approx(-0.4, rel=1e-3)
+    else:  # the velocity turned with the heading
+        assert obs[13] == pytest.approx(0.4, rel=1e-3) and obs[14] == pytest.approx(0.0, abs=1e-3)
+    obs, _ = env.reset(seed=4)
+    assert obs[13] == obs[14] == 0.0  # a new episode does not difference across the reset
 
 
 def test_target_frame_observation_refuses_another_observation() -> None:

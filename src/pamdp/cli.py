@@ -17,11 +17,11 @@ commands:
   tune     tune a pair's hyperparameters with Optuna (`pamdp tune --help`)
 
 examples:
-  pamdp train                                   # hybrid PPO-SAC on Platform, tuned preset
+  pamdp train                                   # hybrid DQN-SAC on Platform, tuned preset
   pamdp train env=goal discrete=dqn continuous=sac seed=1
   pamdp train -m discrete=dqn,ppo continuous=sac,td3 seed='range(5)'
   pamdp report multirun/default
-  pamdp enjoy runs/default/Platform-v0/hybrid-ppo-sac/seed0 --record platform.gif
+  pamdp enjoy runs/default/Platform-v0/hybrid-dqn-sac/seed0 --record platform.gif
   pamdp tune --env Platform-v0 --pair ppo-sac --total-timesteps 100000 --n-trials 50 --n-jobs 2
 """
 

@@ -1,12 +1,38 @@
-# Presets for Sliding-v0 (pamdp.presets). No block has met a floor here yet: the default block and the
-# experimental one are Platform's PPO-SAC settings, untuned. Figures: docs, Results. Check with
-#   python benchmarks/learning.py --env Sliding-v0 --pair ppo-sac --preset experimental --seeds 5
-default_pair: ppo-sac
+# Presets for Sliding-v0 (pamdp.presets). Figures of every block: docs, Results. Check a block with
+#   pamdp train env=sliding -m seed='range(300,305)'
+# Every block observes the target in the agent's frame (pamdp.wrappers.target_frame): the same
+# information as the raw observation, in coordinates where facing the target is one number.
+default_pair: ppo-ppo
 default:
+  env_wrapper: pamdp.wrappers.target_frame:TargetFrameObservation
   hybrid:
     partner_exploration: discrete
     partner_epsilon: 0.1
     turn_steps: [512, 1024]
+# ppo-ppo: hand-set, DI-engine's H-PPO settings for gym-hybrid given to each PPO of the pair.
+ppo-ppo:
+  total_timesteps: 200000
+  hybrid:
+    turn_steps: [3200, 3200]
+    partner_exploration: both
+    partner_epsilon: 0.0
+  discrete:
+    learning_rate: 0.0003
+    n_steps: 3200
+    batch_size: 320
+    n_epochs: 10
+    ent_coef: 0.03
+    policy_kwargs:
+      net_arch: [256, 128, 64, 64]
+  continuous:
+    learning_rate: 0.0003
+    n_steps: 3200
+    batch_size: 320
+    n_epochs: 10
+    policy_kwargs:
+      net_arch: [256, 128, 64, 64]
+      log_std_init: -1.2
+# Blocks that have not met a floor on fresh seeds (preset=experimental).
 experimental:
   # ppo-sac: hand-set, Platform's ppo-sac block.
   ppo-sac:

@@ -1,6 +1,6 @@
 # `pamdp train`: one run, or with -m a sweep of runs (one per combination of the values).
 #
-#   pamdp train                                          # Platform's default pair (PPO-SAC)
+#   pamdp train                                          # Platform's default pair (DQN-SAC)
 #   pamdp train env=goal discrete=dqn continuous=sac seed=3 total_timesteps=200000
 #   pamdp train +discrete.kwargs.learning_rate=3e-4      # any SB3 constructor argument
 #   pamdp train -m discrete=dqn,ppo continuous=sac,td3 seed='range(5)'
@@ -12,7 +12,7 @@ defaults:
   - train_schema
   - env: platform
   - algo: hybrid
-  # The environment's default pair (`default_pair` in its preset file; PPO-SAC on Platform),
+  # The environment's default pair (`default_pair` in its preset file; DQN-SAC on Platform),
   # each half replaced by naming it (discrete=dqn).
   - discrete: auto
   - continuous: auto
