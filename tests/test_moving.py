@@ -516,3 +516,28 @@ def test_target_frame_observation_refuses_another_observation() -> None:
 
     with pytest.raises(TypeError, match="10-dimensional observation"):
         TargetFrameObservation(gym.make("Platform-v0"))
+
+
+@pytest.mark.parametrize("env_id", ["Moving-v0", "Sliding-v0"])
+def test_the_agent_frame_is_enough_to_solve_them(env_id: str) -> None:
+    """The hand-written controller of benchmarks/moving_controller.py, reading only the wrapped
+    observation, stops inside the target in nearly every episode."""
+    import importlib.util
+
+    from pamdp.wrappers.target_frame import TargetFrameObservation
+
+    path = Path(__file__).resolve().parents[1] / "benchmarks" / "moving_controller.py"
+    spec = importlib.util.spec_from_file_location("moving_controller", path)
+    assert spec is not None and spec.loader is not None
+    controller = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(controller)
+    env = TargetFrameObservation(gym.make(env_id))
+    successes = []
+    for seed in range(50):
+        obs, _ = env.reset(seed=seed)
+        done, info = False, {}
+        while not done:
+            obs, _, terminated, truncated, info = env.step(controller.act(obs))
+            done = terminated or truncated
+        successes.append(info["is_success"])
+    assert np.mean(successes) >= 0.9

@@ -298,6 +298,15 @@ def test_preset_none_and_baselines_use_the_default_budget():
     assert baseline.total_timesteps == config.DEFAULT_TIMESTEPS
 
 
+def test_runs_evaluate_ten_times_unless_told_and_at_most_every_10000_steps():
+    moving = config.apply_preset(compose_train("env=moving"))  # a budget of 200,000 steps
+    assert moving.eval_freq == moving.total_timesteps // 10 > config.MIN_EVAL_FREQ
+    short = config.apply_preset(compose_train("total_timesteps=20000"))
+    assert short.eval_freq == config.MIN_EVAL_FREQ
+    given = config.apply_preset(compose_train("env=moving", "eval_freq=5000"))
+    assert given.eval_freq == 5000
+
+
 def test_the_runner_refuses_bad_presets_with_one_line():
     with pytest.raises(config.ConfigError, match="preset='best' is unknown"):
         config.apply_preset(compose_train("preset=best"))

@@ -69,7 +69,7 @@ class TrainConfig:
     reward_scale: float | None = None
     normalize: Any = None
     n_envs: int | None = None
-    eval_freq: int = MISSING
+    eval_freq: int | None = None
     n_eval_episodes: int = MISSING
     device: str = MISSING
     torch_threads: int = MISSING
@@ -91,6 +91,11 @@ def sb3_kwargs(node: Any) -> dict[str, Any]:
 # --- presets --------------------------------------------------------------------------------
 #: PAMDP steps of a run when neither ``total_timesteps`` nor the preset gives a budget.
 DEFAULT_TIMESTEPS = 100_000
+#: ``eval_freq: null`` evaluates about this many times per run, and at most every 10,000 steps
+#: apart: an evaluation of a long-episode domain (Moving's episodes last up to 201 steps) costs
+#: as much as thousands of training steps.
+DEFAULT_EVALUATIONS = 10
+MIN_EVAL_FREQ = 10_000
 #: The :class:`pamdp.HybridPolicy` options a preset may set (each a top-level key here).
 PRESET_OPTIONS = (
     "turn_steps", "partner_exploration", "partner_epsilon", "reward_scale", "normalize", "n_envs"
@@ -104,7 +109,8 @@ def apply_preset(cfg: DictConfig) -> DictConfig:
     ``discrete.kwargs`` and ``continuous.kwargs`` (merged key by key under the given ones),
     the pairing keys left ``null`` (``turn_steps``, ``partner_exploration``,
     ``partner_epsilon``, ``reward_scale``, ``normalize``, ``n_envs``), ``env.wrapper`` and
-    ``total_timesteps``. Methods other than the hybrid pair have no presets; for them only the
+    ``total_timesteps``; ``eval_freq`` left ``null`` becomes a tenth of the budget (at least
+    10,000 steps). Methods other than the hybrid pair have no presets; for them only the
     defaults of the budget and ``n_envs`` apply.
 
     :raises ConfigError: for an unknown preset, a missing or malformed preset file, or a preset
@@ -147,6 +153,8 @@ def apply_preset(cfg: DictConfig) -> DictConfig:
         resolved.total_timesteps = total_timesteps or DEFAULT_TIMESTEPS
     if resolved.n_envs is None:
         resolved.n_envs = 1
+    if resolved.eval_freq is None:
+        resolved.eval_freq = max(MIN_EVAL_FREQ, resolved.total_timesteps // DEFAULT_EVALUATIONS)
     return resolved
 
 

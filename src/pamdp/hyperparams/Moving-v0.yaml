@@ -1,7 +1,7 @@
 # Presets for Moving-v0 (pamdp.presets). Figures of every block: docs, Results. Check a block with
 #   pamdp train env=moving -m seed='range(300,305)'
-# Every block observes the target in the agent's frame (pamdp.wrappers.target_frame): the same
-# information as the raw observation, in coordinates where facing the target is one number.
+# Every block observes the target and the velocity in the agent's frame
+# (pamdp.wrappers.target_frame), computed from the observations the agent has seen.
 default_pair: ppo-ppo
 default:
   env_wrapper: pamdp.wrappers.target_frame:TargetFrameObservation

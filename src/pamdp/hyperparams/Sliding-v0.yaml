@@ -1,7 +1,7 @@
 # Presets for Sliding-v0 (pamdp.presets). Figures of every block: docs, Results. Check a block with
 #   pamdp train env=sliding -m seed='range(300,305)'
-# Every block observes the target in the agent's frame (pamdp.wrappers.target_frame): the same
-# information as the raw observation, in coordinates where facing the target is one number.
+# Every block observes the target and the velocity in the agent's frame
+# (pamdp.wrappers.target_frame), computed from the observations the agent has seen.
 default_pair: ppo-ppo
 default:
   env_wrapper: pamdp.wrappers.target_frame:TargetFrameObservation
@@ -9,15 +9,16 @@ default:
     partner_exploration: discrete
     partner_epsilon: 0.1
     turn_steps: [512, 1024]
-# ppo-ppo: hand-set, DI-engine's H-PPO settings for gym-hybrid given to each PPO of the pair.
+# ppo-ppo: hand-set, DI-engine's H-PPO settings for gym-hybrid given to each PPO of the pair, both
+# learning rates annealed over the second half (as on Platform).
 ppo-ppo:
-  total_timesteps: 200000
+  total_timesteps: 300000
   hybrid:
     turn_steps: [3200, 3200]
     partner_exploration: both
     partner_epsilon: 0.0
   discrete:
-    learning_rate: 0.0003
+    learning_rate: anneal_0.0003_0.5
     n_steps: 3200
     batch_size: 320
     n_epochs: 10
@@ -25,7 +26,7 @@ ppo-ppo:
     policy_kwargs:
       net_arch: [256, 128, 64, 64]
   continuous:
-    learning_rate: 0.0003
+    learning_rate: anneal_0.0003_0.5
     n_steps: 3200
     batch_size: 320
     n_epochs: 10

@@ -56,8 +56,10 @@ normalize: null
 # step per n_envs PAMDP steps). null: the preset's, else 1.
 n_envs: null
 # Evaluate (deterministic policy, separate environment) every eval_freq PAMDP steps, at the
-# start and at the end; each evaluation also writes the resumable checkpoint.
-eval_freq: 10000
+# start and at the end; each evaluation also writes the resumable checkpoint. null: a tenth of
+# total_timesteps, at least 10000 (an evaluation of 100 long episodes costs as much as
+# thousands of training steps).
+eval_freq: null
 n_eval_episodes: 100
 device: cpu
 # torch.set_num_threads: one thread per run is fastest when runs share the cores.
