@@ -11,15 +11,16 @@ default:
     partner_epsilon: 0.1
     turn_steps: [512, 1024]
     reward_scale: 0.02
-# dqn-sac: the best trial of the pamdp tune study docs/tune/goal-dqn-sac/, trained for 150,000 steps.
+# dqn-sac: the best trial of the pamdp tune study docs/tune/goal-dqn-sac/, with both learning rates
+# annealed over the second half of 120,000 steps (hand-set).
 dqn-sac:
-  total_timesteps: 150000
+  total_timesteps: 120000
   hybrid:
     turn_steps: [2048, 2048]
     partner_exploration: both
     partner_epsilon: 0.3
   discrete:
-    learning_rate: 0.0026423737287021394
+    learning_rate: anneal_0.0026423737287021394_0.5
     gamma: 0.9
     batch_size: 128
     buffer_size: 10000
@@ -32,7 +33,7 @@ dqn-sac:
     policy_kwargs:
       net_arch: [256, 256]
   continuous:
-    learning_rate: 0.0008128214058112336
+    learning_rate: anneal_0.0008128214058112336_0.5
     gamma: 0.995
     batch_size: 512
     buffer_size: 100000
