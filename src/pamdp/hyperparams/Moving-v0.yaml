@@ -9,7 +9,8 @@ default:
     partner_exploration: discrete
     partner_epsilon: 0.1
     turn_steps: [512, 1024]
-# ppo-ppo: hand-set, DI-engine's H-PPO settings for gym-hybrid given to each PPO of the pair.
+# ppo-ppo: hand-set, DI-engine's H-PPO settings for gym-hybrid given to each PPO of the pair, both
+# learning rates annealed over the second half (as on Platform).
 ppo-ppo:
   total_timesteps: 200000
   hybrid:
@@ -17,7 +18,7 @@ ppo-ppo:
     partner_exploration: both
     partner_epsilon: 0.0
   discrete:
-    learning_rate: 0.0003
+    learning_rate: anneal_0.0003_0.5
     n_steps: 3200
     batch_size: 320
     n_epochs: 10
@@ -25,7 +26,7 @@ ppo-ppo:
     policy_kwargs:
       net_arch: [256, 128, 64, 64]
   continuous:
-    learning_rate: 0.0003
+    learning_rate: anneal_0.0003_0.5
     n_steps: 3200
     batch_size: 320
     n_epochs: 10
