@@ -80,6 +80,7 @@ nav:
   - Results:
       - Every run: results.md
       - "Platform: why a seed stops at the last gap": platform-last-gap.md
+      - "Moving and Sliding: the agent's frame": moving-sliding.md
   - History:
       - Lab notebook: history.md
       - The sweep before the coordination change: sweep_report.md
