@@ -205,7 +205,11 @@ def test_the_cli_learns_from_what_the_presets_learn_from(
         "pamdp.wrappers.goal_features:scaled_goal_features",
         0.02,
     )
-    assert cli._preset_defaults("Moving-v0", None, None) == (None, 1.0)  # no wrapper, no scale
+    assert cli._preset_defaults("Moving-v0", None, None) == (
+        "pamdp.wrappers.target_frame:TargetFrameObservation",
+        1.0,
+    )
+    assert cli._preset_defaults("Platform-v0", None, None) == (None, 1.0)  # neither
     assert cli._preset_defaults("Unknown-v9", None, None) == (None, 1.0)  # no preset file
     preset = tmp_path / "preset.yaml"
     preset.write_text(
