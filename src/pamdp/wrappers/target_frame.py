@@ -39,13 +39,16 @@ class TargetFrameObservation(gym.Wrapper):
 
     Example::
 
-        >>> import gymnasium as gym
-        >>> import pamdp
+        >>> import gymnasium as gym, numpy as np, pamdp
         >>> from pamdp.wrappers.target_frame import TargetFrameObservation
         >>> env = TargetFrameObservation(gym.make("Sliding-v0"))
-        >>> obs, info = env.reset(seed=0)
-        >>> obs.shape, obs.dtype
-        ((15,), dtype('float32'))
+        >>> obs = env.reset(seed=1)[0]
+        >>> obs.shape, round(float(obs[12]), 3)  # 15 values; the bearing is within ±1/2
+        ((15,), -0.144)
+        >>> turn = np.array([2 * obs[12]])  # so one turn faces the target
+        >>> obs = env.step((1, (np.zeros(1), turn, np.zeros(0))))[0]
+        >>> abs(float(obs[12])) < 1e-4
+        True
 
     :param env: an environment with gym-hybrid's 10-dimensional observation (``Moving-v0``,
         ``Sliding-v0``); its ``delta_t`` is read from the unwrapped environment (default 0.005).
