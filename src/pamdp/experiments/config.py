@@ -91,9 +91,9 @@ def sb3_kwargs(node: Any) -> dict[str, Any]:
 # --- presets --------------------------------------------------------------------------------
 #: PAMDP steps of a run when neither ``total_timesteps`` nor the preset gives a budget.
 DEFAULT_TIMESTEPS = 100_000
-#: ``eval_freq: null`` evaluates about this many times per run, and at most every 10,000 steps
-#: apart: an evaluation of a long-episode domain (Moving's episodes last up to 201 steps) costs
-#: as much as thousands of training steps.
+#: ``eval_freq: null`` evaluates about this many times per run, and never less than
+#: ``MIN_EVAL_FREQ`` steps apart: an evaluation of a long-episode domain (Moving's episodes last
+#: up to 201 steps) costs as much as thousands of training steps.
 DEFAULT_EVALUATIONS = 10
 MIN_EVAL_FREQ = 10_000
 #: The :class:`pamdp.HybridPolicy` options a preset may set (each a top-level key here).
