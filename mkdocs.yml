@@ -79,6 +79,7 @@ nav:
       - Hybrid SAC: hsac.md
   - Results:
       - Every run: results.md
+      - "The race: every method, side by side": race.md
       - "Platform: why a seed stops at the last gap": platform-last-gap.md
       - "Moving and Sliding: the agent's frame": moving-sliding.md
   - History:

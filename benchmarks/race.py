@@ -214,6 +214,7 @@ def plot(records: list[dict[str, Any]], methods: list[str], out: Path) -> list[P
             ax.fill_between(steps[:n], mean - std, mean + std, alpha=0.2)
         ax.set(title=env, xlabel="PAMDP steps", ylabel="evaluation return")
         ax.legend()
+        out.mkdir(parents=True, exist_ok=True)
         path = out / f"race_{env}.png"
         fig.tight_layout()
         fig.savefig(path, dpi=100)
@@ -225,7 +226,8 @@ def plot(records: list[dict[str, Any]], methods: list[str], out: Path) -> list[P
 def results_records(records: list[dict[str, Any]], rows: list[dict[str, Any]], command: str,
                     wall_seconds: float) -> list[dict[str, Any]]:
     """The race as results records (``benchmarks/records.py``), one per domain and method, for
-    the docs' results page; the race's own figures go into each record's notes."""
+    the docs' Results and Race pages; the race's own figures go into each record's ``race``
+    (and, in words, its notes)."""
     sys.path.insert(0, str(Path(__file__).resolve().parent))
     from records import make_record
 
@@ -251,9 +253,12 @@ def results_records(records: list[dict[str, Any]], rows: list[dict[str, Any]], c
             f"{_cell(row['final_return_ratio'], '.2f')}, wall time "
             f"{_cell(row['wall_per_10k_s_ratio'], '.2f')}."
         )
+        race = {"reference": reference, "solved_runs": row["solved_runs"],
+                **{key: row[key] for key in ("first_solved_steps", "first_solved_wall_s",
+                                             "wall_per_10k_s")}}
         made.append(make_record(row["label"], row["env"], {"steps": int(budget)}, per_seed,
                                 command, wall_seconds, title=f"Race: {row['label']} on "
-                                f"{row['env']}", notes=notes))
+                                f"{row['env']}", notes=notes, race=_plain(race)))
     return made
 
 
@@ -286,6 +291,9 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--out", type=Path, default=ROOT / "multirun" / "race")
     parser.add_argument("--json", type=Path, default=None,
                         help="where to write the race's detail (default: OUT/race.json)")
+    parser.add_argument("--figures", type=Path, default=None, metavar="DIR",
+                        help="where to write race_<env>.png (default: OUT; the docs' race "
+                             "page shows docs/assets/race_<env>.png)")
     parser.add_argument("--records", type=Path, default=None, metavar="PATH",
                         help="also write results records (benchmarks/records.py) for the docs' "
                              "results page, e.g. docs/results/race.json")
@@ -303,7 +311,7 @@ def main(argv: list[str] | None = None) -> None:
     print(f"\nRace: {len(runs)} runs, {args.jobs} at a time, "
           f"{(time.perf_counter() - start) / 60:.1f} min\n")
     print(table(rows))
-    figures = plot(records, args.methods, args.out)
+    figures = plot(records, args.methods, args.figures or args.out)
     path = args.json or args.out / "race.json"
     path.parent.mkdir(parents=True, exist_ok=True)
     commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True,

@@ -19,13 +19,21 @@ on one environment at one budget, over one or more seeds::
       "date": "2026-12-18",
       "commit": "c220360",                  # the code the numbers were measured with
       "title": "...", "notes": "...",       # optional, shown on the page
-      "transcribed": "..."                  # optional: where hand-copied numbers came from
+      "transcribed": "...",                 # optional: where hand-copied numbers came from
+      "race": {                             # optional: a run of benchmarks/race.py
+        "reference": "hybrid-dqn-sac",      # the method the ratios are taken to
+        "solved_runs": 5,                   # runs with an evaluation at >= 90 % success
+        "first_solved_steps": 32000.0,      # mean over those runs of their first such
+        "first_solved_wall_s": 190.0,       #   evaluation (null if none)
+        "wall_per_10k_s": 55.0              # mean wall time per 10,000 PAMDP steps
+      }
     }
 
 "best" is the best periodic evaluation (the paper's metric) and its success rate, "final" the
 greedy evaluation after training; success is Platform's reaching the right edge, Goal's
 P(goal). :func:`check_records` is what the docs build runs on every file, so a malformed record
-fails the build with its file and key named.
+fails the build with its file and key named. :func:`render` is the Results page,
+:func:`render_race` the Race page (the records that carry ``race``).
 """
 
 from __future__ import annotations
@@ -42,7 +50,9 @@ RUN_KEYS = ("seed", "best_return", "best_success", "final_return", "final_succes
             "wall_seconds")
 REQUIRED = ("method", "env", "budget", "seeds", "runs", "wall_seconds", "command", "date",
             "commit")
-OPTIONAL = ("title", "notes", "transcribed")
+OPTIONAL = ("title", "notes", "transcribed", "race")
+RACE_KEYS = ("reference", "solved_runs", "first_solved_steps", "first_solved_wall_s",
+             "wall_per_10k_s")
 BUDGET_UNITS = ("steps", "episodes")
 
 
@@ -68,11 +78,11 @@ def _number(value: Any) -> float | None:
 
 
 def make_record(method: str, env: str, budget: dict[str, int], runs: Sequence[dict[str, Any]],
-                command: str, wall_seconds: float | None, **extra: str) -> dict[str, Any]:
+                command: str, wall_seconds: float | None, **extra: Any) -> dict[str, Any]:
     """A checked record of runs measured now, in this checkout.
 
     :param runs: one dict per seed with the keys of ``RUN_KEYS`` (NaN or missing: not measured).
-    :param extra: ``title``, ``notes``.
+    :param extra: ``title``, ``notes``, ``race``.
     """
     rows = [{"seed": int(run["seed"]), **{key: _number(run.get(key)) for key in RUN_KEYS[1:]}}
             for run in runs]
@@ -120,6 +130,22 @@ def check_record(record: Any, where: str) -> None:
                 raise ValueError(f"{where}: runs[{i}].{key} must be a number or null.")
     if record["seeds"] != [run["seed"] for run in runs]:
         raise ValueError(f"{where}: 'seeds' must list the seeds of 'runs' in order.")
+    if "race" in record:
+        _check_race(record["race"], len(runs), where)
+
+
+def _check_race(race: Any, n_runs: int, where: str) -> None:
+    if not isinstance(race, dict) or set(race) != set(RACE_KEYS):
+        raise ValueError(f"{where}: 'race' must have exactly the keys {list(RACE_KEYS)}.")
+    if not isinstance(race["reference"], str) or not race["reference"]:
+        raise ValueError(f"{where}: race.reference must name a method.")
+    solved = race["solved_runs"]
+    if not isinstance(solved, int) or not 0 <= solved <= n_runs:
+        raise ValueError(f"{where}: race.solved_runs must be an int from 0 to {n_runs}, "
+                         f"got {solved!r}.")
+    for key in RACE_KEYS[2:]:
+        if race[key] is not None and not isinstance(race[key], int | float):
+            raise ValueError(f"{where}: race.{key} must be a number or null.")
 
 
 def load_records(path: Path) -> list[dict[str, Any]]:
@@ -155,16 +181,23 @@ def _budget(record: dict[str, Any]) -> str:
     return f"{amount:,} {'PAMDP steps' if unit == 'steps' else 'episodes'}"
 
 
+DIGITS = {"Goal-v0": 2}
+ORDER = ("Platform-v0", "Goal-v0", "Moving-v0", "Sliding-v0")
+
+
+def _envs(records: list[dict[str, Any]]) -> list[str]:
+    return sorted({record["env"] for record in records},
+                  key=lambda env: (ORDER.index(env) if env in ORDER else len(ORDER), env))
+
+
 def render(records: list[dict[str, Any]]) -> str:
     """The results page body: an overview, then one section per environment and record."""
-    digits = {"Goal-v0": 2}
+    digits = DIGITS
     lines = ["## Overview", "",
              "| env | method | budget | seeds | final return | final success | "
              "final success ≥ 0.9 | date | commit |",
              "|---|---|---|---:|---:|---:|---:|---|---|"]
-    order = ("Platform-v0", "Goal-v0", "Moving-v0", "Sliding-v0")
-    envs = sorted({record["env"] for record in records},
-                  key=lambda env: (order.index(env) if env in order else len(order), env))
+    envs = _envs(records)
     for env in envs:
         for record in (r for r in records if r["env"] == env):
             runs = record["runs"]
@@ -210,3 +243,59 @@ def _section(record: dict[str, Any], digits: int) -> list[str]:
     if record.get("notes"):
         lines += ["", record["notes"]]
     return lines
+
+
+def _mean(values: list[float | None]) -> float | None:
+    known = [v for v in values if v is not None]
+    return sum(known) / len(known) if known else None
+
+
+def _ratio(value: float | None, base: float | None) -> str:
+    return "—" if value is None or not base else f"{value / base:.2f}"
+
+
+def render_race(records: list[dict[str, Any]], figure: Any = None) -> str:
+    """The race page body: per environment, one table of every raced method, each figure's
+    ratio to the reference that the environment's latest race names.
+
+    :param figure: ``figure(env)``, the path of the environment's learning-curve figure
+        relative to the page, or ``None`` where there is none.
+    """
+    lines: list[str] = []
+    raced = [r for r in records if "race" in r]
+    for env in _envs(raced):
+        rows = [r for r in raced if r["env"] == env]
+        latest = max(rows, key=lambda r: r["date"])["race"]["reference"]
+        base = next((r for r in reversed(rows) if r["method"] == latest), None)
+
+        def means(record: dict[str, Any]) -> tuple[float | None, ...]:
+            return (_mean([run["final_success"] for run in record["runs"]]),
+                    _mean([run["final_return"] for run in record["runs"]]),
+                    record["race"]["wall_per_10k_s"])
+
+        reference = means(base) if base else (None, None, None)
+        lines += ["", f"## {env}", "",
+                  f"| method | budget | seeds | final success | final return | runs at ≥ 90 % | "
+                  f"first ≥ 90 % (mean steps, wall) | wall per 10,000 steps | ratio to "
+                  f"{latest} (success / return / wall) | date | commit |",
+                  "|---|---|---|---:|---:|---:|---|---:|---|---|---|"]
+        for record in rows:
+            race, values = record["race"], means(record)
+            seeds = record["seeds"]
+            span = (f"{seeds[0]}–{seeds[-1]}" if seeds == list(range(seeds[0], seeds[-1] + 1))
+                    and len(seeds) > 1 else ", ".join(map(str, seeds)))
+            steps, wall = race["first_solved_steps"], race["first_solved_wall_s"]
+            first = "—" if steps is None else f"{steps:,.0f}, {_cell(wall, 0)} s"
+            ratios = " / ".join(_ratio(v, b) for v, b in zip(values, reference, strict=True))
+            lines.append(
+                f"| {record['method']} | {_budget(record)} | {span} | {_cell(values[0], 3)} | "
+                f"{_cell(values[1], DIGITS.get(env, 3))} | {race['solved_runs']} of "
+                f"{len(record['runs'])} | {first} | {_cell(values[2], 0)} s | {ratios} | "
+                f"{record['date']} | `{record['commit'] or '—'}` |")
+        commands = list(dict.fromkeys(r["command"] for r in rows))
+        lines += ["", "Regenerated by:", "", "```bash", *commands, "```"]
+        path = figure(env) if figure is not None else None
+        if path is not None:
+            lines += ["", f"![{env}: mean evaluation return over the seeds, ± one standard "
+                          f"deviation]({path})"]
+    return "\n".join(lines).lstrip("\n") + "\n"

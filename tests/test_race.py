@@ -54,6 +54,8 @@ def test_a_tiny_race_reports_every_method_and_resumes(tmp_path: Path) -> None:
     assert [(r["method"], r["seeds"]) for r in made] == [("hybrid-dqn-sac", [3, 4]),
                                                           ("mpdqn", [3, 4])]
     assert made[1]["runs"][0]["final_return"] == runs[("mpdqn", 3)]["final_return"]
+    assert made[1]["race"]["reference"] == "hybrid-dqn-sac"  # what the Race page renders
+    assert made[1]["race"]["wall_per_10k_s"] == pytest.approx(rows["mpdqn"]["wall_per_10k_s"])
 
     again = race(tmp_path)  # finished runs are skipped, the same figures come back
     assert again.returncode == 0, again.stdout + again.stderr

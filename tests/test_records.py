@@ -169,3 +169,57 @@ def test_a_learning_study_with_a_journal_resumes_without_training_again(tmp_path
     other = _run_benchmark("learning.py", [*args[:-2], "--steps", "100", "--journal",
                                            str(journal)], tmp_path / "other.json")
     assert other["budget"] == {"steps": 100}  # other settings are never read from the journal
+
+
+def _raced(method: str, final_success: list[float], date: str, reference: str,
+           wall_per_10k_s: float) -> dict:
+    runs = [{"seed": 200 + i, "best_return": 1.0, "best_success": 1.0, "final_return": 1.0,
+             "final_success": s, "wall_seconds": 100.0} for i, s in enumerate(final_success)]
+    record = records.make_record(method, "Platform-v0", {"steps": 60000}, runs, f"race {date}",
+                                 600.0, race={"reference": reference, "solved_runs": 1,
+                                              "first_solved_steps": 30000.0,
+                                              "first_solved_wall_s": None,
+                                              "wall_per_10k_s": wall_per_10k_s})
+    record["date"] = date
+    return record
+
+
+@pytest.mark.parametrize(
+    ("change", "named"),
+    [
+        (lambda race: race.pop("reference"), "'race' must have exactly the keys"),
+        (lambda race: race.update(reference=""), "race.reference"),
+        (lambda race: race.update(solved_runs=3), "race.solved_runs must be an int from 0 to 2"),
+        (lambda race: race.update(wall_per_10k_s="slow"), "race.wall_per_10k_s"),
+    ],
+)
+def test_a_race_record_names_what_is_wrong(change, named):
+    record = _raced("hsac", [1.0, 0.5], "2026-12-18", "hsac", 50.0)
+    change(record["race"])
+    with pytest.raises(ValueError, match=named.replace("(", r"\(").replace(")", r"\)")):
+        records.check_record(record, "race.json")
+
+
+def test_the_race_page_takes_ratios_to_the_reference_of_the_latest_race():
+    old_pair = _raced("hybrid-ppo-sac", [1.0, 0.5], "2026-12-18", "hybrid-ppo-sac", 60.0)
+    peer = _raced("hsac", [1.0, 1.0], "2026-12-18", "hybrid-ppo-sac", 45.0)
+    new_pair = _raced("hybrid-dqn-sac", [0.8, 0.8], "2026-12-20", "hybrid-dqn-sac", 30.0)
+    page = records.render_race([old_pair, peer, new_pair, _record()],
+                               figure=lambda env: f"assets/race_{env}.png")
+    assert "ratio to hybrid-dqn-sac (success / return / wall)" in page
+    # success 1.0 / 0.8, return 1.0 / 1.0, wall 45 / 30
+    assert ("| hsac | 60,000 PAMDP steps | 200–201 | 1.000 | 1.000 | 1 of 2 | 30,000, — s | "
+            "45 s | 1.25 / 1.00 / 1.50 |") in page
+    assert "| hybrid-ppo-sac | 60,000 PAMDP steps | 200–201 | 0.750 |" in page
+    assert "| hybrid-dqn-sac |" in page and "0.800 | 1.000 | 1 of 2" in page
+    assert page.count("| hybrid-ppo-sac |") == 1  # a record without `race` is not raced
+    assert "race 2026-12-18" in page and "race 2026-12-20" in page
+    assert "![Platform-v0: mean evaluation return" in page and "assets/race_Platform-v0.png" in page
+
+
+def test_the_committed_races_render():
+    raced = [r for path in sorted((ROOT / "docs" / "results").glob("*.json"))
+             for r in records.load_records(path) if "race" in r]
+    assert raced
+    page = records.render_race(raced)
+    assert all(f"## {r['env']}" in page for r in raced)

@@ -1,4 +1,4 @@
-"""MkDocs hook: the results page, rendered from the records in ``docs/results/*.json``.
+"""MkDocs hook: the Results and Race pages, rendered from the records in ``docs/results/*.json``.
 
 The record format and the rendering are ``benchmarks/records.py``; a malformed record fails the
 build with its file and key named.
@@ -14,7 +14,7 @@ from mkdocs.structure.files import File, Files
 ROOT = Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(ROOT / "benchmarks"))
 
-from records import load_records, render  # noqa: E402
+from records import load_records, render, render_race  # noqa: E402
 
 HEADER = """# Results
 
@@ -39,9 +39,31 @@ python benchmarks/baselines.py --algos mpdqn --envs Goal-v0 --seeds 3 --json doc
 """
 
 
+RACE_HEADER = """# The race
+
+Generated at build time from the records of `benchmarks/race.py` in `docs/results/*.json`;
+nothing on this page is written by hand. Every method trains through `pamdp train` on the same
+seeds, the runs interleaved on the 2 cores so that every method meets the same load
+([how](experiments.md#racing-methods-side-by-side)). Final is the last periodic evaluation
+(100 episodes); "runs at ≥ 90 %" counts the runs with an evaluation at ≥ 90 % success, and the
+next column is the mean over those runs of the first such evaluation. Ratios are to the
+reference that the domain's latest race names, pamdp's default pair for the domain; below 1.00
+on success or return, and above 1.00 on wall time, the method does worse than the pair. Every
+seed of every run is on the [Results](results.md) page.
+"""
+
+
+def race_figure(env: str) -> str | None:
+    """The race's learning curves for ``env``, written by ``race.py --figures docs/assets``."""
+    name = f"race_{env}.png"
+    return f"assets/{name}" if (ROOT / "docs" / "assets" / name).exists() else None
+
+
 def on_files(files: Files, config) -> Files:
     records = []
     for path in sorted((ROOT / "docs" / "results").glob("*.json")):
         records += load_records(path)
     files.append(File.generated(config, "results.md", content=HEADER + render(records)))
+    files.append(File.generated(config, "race.md",
+                                content=RACE_HEADER + render_race(records, race_figure)))
     return files
