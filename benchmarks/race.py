@@ -202,15 +202,16 @@ def plot(records: list[dict[str, Any]], methods: list[str], out: Path) -> list[P
     for env in dict.fromkeys(r["env"] for r in records):
         fig, ax = plt.subplots(figsize=(6, 4))
         for method in methods:
-            curves = [r["curve"] for r in records
-                      if r["env"] == env and r["method"] == method and r.get("curve")]
-            if not curves:
+            runs = [r for r in records
+                    if r["env"] == env and r["method"] == method and r.get("curve")]
+            if not runs:
                 continue
+            curves = [r["curve"] for r in runs]
             steps = np.array([t for t, _, _ in curves[0]])
             n = min(len(c) for c in curves)
             returns = np.array([[v for _, v, _ in c[:n]] for c in curves])
             mean, std = returns.mean(axis=0), returns.std(axis=0)
-            ax.plot(steps[:n], mean, label=method)
+            ax.plot(steps[:n], mean, label=runs[0].get("label") or method)
             ax.fill_between(steps[:n], mean - std, mean + std, alpha=0.2)
         ax.set(title=env, xlabel="PAMDP steps", ylabel="evaluation return")
         ax.legend()

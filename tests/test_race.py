@@ -61,6 +61,21 @@ def test_a_tiny_race_reports_every_method_and_resumes(tmp_path: Path) -> None:
     assert again.returncode == 0, again.stdout + again.stderr
     assert json.loads((tmp_path / "race.json").read_text())["summary"] == report["summary"]
 
+    # the kept models, played on episodes that no evaluation saw: the same figures every time
+    held_out = [sys.executable, str(ROOT / "benchmarks" / "held_out.py"),
+                runs[("mpdqn", 3)]["run_dir"], runs[("hybrid-dqn-sac", 4)]["run_dir"],
+                "--episodes", "4"]
+    first, second = (subprocess.run([*held_out, "--json", str(tmp_path / f"held-out-{i}.json")],
+                                    capture_output=True, text=True, timeout=300, check=True)
+                     for i in (1, 2))
+    assert first.stdout == second.stdout
+    rows = json.loads((tmp_path / "held-out-1.json").read_text())["runs"]
+    assert [(r["seed"], r["final_return"]) for r in rows] == [
+        (3, runs[("mpdqn", 3)]["final_return"]), (4, runs[("hybrid-dqn-sac", 4)]["final_return"])]
+    for row in rows:
+        for model in ("best_model_held_out", "final_model_held_out"):
+            assert 0.0 <= row[model]["mean_return"] <= 3.0  # three rewards in [0, 1]
+
 
 def test_the_queue_alternates_methods_so_that_they_share_the_load() -> None:
     sys.path.insert(0, str(RACE.parent))
