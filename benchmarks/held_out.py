@@ -7,9 +7,12 @@ each kept model greedily on ``--episodes`` episodes, each reset with its own see
 ``--first-seed`` on (one million by default; the evaluations during training continue one
 stream of the evaluation environment instead), and prints one row per run:
 
-    python benchmarks/held_out.py multirun/race-moving/Moving-v0/*/seed* --episodes 100
+    python benchmarks/held_out.py multirun/race-moving/Moving-v0/*/seed*
 
-With ``--json OUT`` it also writes the rows as JSON.
+With ``--json OUT`` it also writes the rows as JSON. The default of 1,000 episodes is there
+because 100 are too few for a mean return: on Moving the return of a success is about the
+starting distance plus 1, and the mean starting distance of 100 episodes has a standard error of
+about 0.05.
 """
 
 from __future__ import annotations
@@ -51,7 +54,7 @@ def held_out(run_dir: Path, model: str, episodes: int, first_seed: int) -> dict[
 def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("run_dirs", nargs="+", type=Path)
-    parser.add_argument("--episodes", type=int, default=100)
+    parser.add_argument("--episodes", type=int, default=1000)
     parser.add_argument("--first-seed", type=int, default=1_000_000)
     parser.add_argument("--json", type=Path, default=None)
     args = parser.parse_args(argv)
