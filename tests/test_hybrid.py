@@ -409,3 +409,38 @@ def test_reward_scale_is_saved_and_reaches_the_views(tmp_path):
         loaded = pamdp.HybridPolicy.load(tmp_path / "agent.zip", env=env)
         assert loaded.reward_scale == 0.5
     assert pamdp.HybridPolicy.load(tmp_path / "agent.zip", env=BANDIT).live.reward_scale == 0.5
+
+
+def test_an_on_policy_agents_entropy_schedule_runs_over_the_whole_run_and_is_saved(tmp_path):
+    from pamdp.presets import sb3_arguments
+
+    small = {"n_steps": 64, "batch_size": 32}
+    kwargs = sb3_arguments({"ent_coef": "anneal_0.04_0.5", **small})
+    agent = pamdp.HybridPolicy(BANDIT, discrete=("ppo", kwargs), continuous=("ppo", small),
+                               turn_steps=(64, 64), seed=0)
+    model = agent.models["discrete"]
+    seen, train = [], model.train
+
+    def recording_train() -> None:
+        seen.append((model._current_progress_remaining, model.ent_coef))
+        train()
+
+    model.train = recording_train
+    agent.learn(1_024)
+    # 8 turns of 64 steps for the discrete agent: held at 0.04, then down to 0 over its last half
+    assert len(seen) == 8
+    assert [coef for _, coef in seen] == pytest.approx(
+        [0.04 * min(1.0, progress / 0.5) for progress, _ in seen])
+    assert seen[3][1] == pytest.approx(0.04) and seen[4][1] < 0.04 and seen[-1][1] == 0.0
+    path = tmp_path / "agent.zip"
+    agent.save(path)
+    loaded = pamdp.HybridPolicy.load(path, env=BANDIT)
+    assert loaded.models["discrete"].ent_coef_schedule == kwargs["ent_coef"]
+
+
+def test_an_entropy_schedule_for_an_off_policy_agent_is_refused():
+    from pamdp.presets import sb3_arguments
+
+    with pytest.raises(ValueError, match="SAC got a schedule for ent_coef"):
+        pamdp.HybridPolicy(BANDIT, discrete="dqn",
+                           continuous=("sac", sb3_arguments({"ent_coef": "anneal_0.1_0.5"})))

@@ -398,7 +398,8 @@ def test_a_schedule_written_lin_decays_over_the_whole_learn_call():
     assert ppo_rates[-1] == pytest.approx(0, abs=1e-4)  # its last update at the end of its share
     with pytest.raises(ValueError, match=r"clip_range='lin_-1'.*'lin_<start>'"):
         sb3_arguments({"clip_range": "lin_-1"})
-    assert sb3_arguments({"ent_coef": "lin_0.1"}) == {"ent_coef": "lin_0.1"}  # not a schedule key
+    assert sb3_arguments({"gamma": "lin_0.1"}) == {"gamma": "lin_0.1"}  # not a schedule key
+    assert sb3_arguments({"ent_coef": "auto_0.05"}) == {"ent_coef": "auto_0.05"}  # SAC's
 
 
 def test_an_annealed_schedule_holds_then_decays_over_the_last_fraction_of_learn():

@@ -312,8 +312,9 @@ def _tuples(value: Any) -> Any:
 
 
 #: SB3 arguments that take a schedule, written ``lin_<start>`` or ``anneal_<start>_<fraction>``
-#: in presets and configurations.
-SCHEDULE_KEYS = ("learning_rate", "clip_range", "clip_range_vf")
+#: in presets and configurations. ``ent_coef`` takes one only for the on-policy agents (PPO,
+#: A2C) of a :class:`pamdp.HybridPolicy`, which applies it itself (SB3 takes a number there).
+SCHEDULE_KEYS = ("learning_rate", "clip_range", "clip_range_vf", "ent_coef")
 
 
 def sb3_arguments(kwargs: Mapping[str, Any]) -> dict[str, Any]:

@@ -20,6 +20,7 @@ from stable_baselines3.common.base_class import BaseAlgorithm
 from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.logger import HumanOutputFormat, Logger, make_output_format
 from stable_baselines3.common.monitor import Monitor
+from stable_baselines3.common.on_policy_algorithm import OnPolicyAlgorithm
 from stable_baselines3.common.type_aliases import TrainFrequencyUnit
 from stable_baselines3.common.utils import get_latest_run_id
 from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecEnv
@@ -637,13 +638,21 @@ def _epsilon_schedule(value: Any) -> Callable[[float], float]:
     return lambda progress_remaining: start
 
 
+#: The attribute of an on-policy agent that holds its ``ent_coef`` schedule.
+ENT_COEF_SCHEDULE = "ent_coef_schedule"
+
+
 def _use_whole_run_progress(model: BaseAlgorithm, total: float) -> None:
     """Make ``model``'s schedules run over ``total`` of its own steps instead of per ``learn``
     call (SB3 measures progress per call, so alternating turns would, e.g., use up DQN's ε
-    decay in the first turn)."""
+    decay in the first turn). An on-policy agent's ``ent_coef`` schedule (SB3 takes only a
+    number there) follows the same progress: SB3 updates it just before each ``train()``."""
+    schedule = getattr(model, ENT_COEF_SCHEDULE, None)
 
     def update(num_timesteps: int, total_timesteps: int) -> None:
         model._current_progress_remaining = max(0.0, 1.0 - float(num_timesteps) / total)
+        if schedule is not None:
+            model.ent_coef = float(schedule(model._current_progress_remaining))
 
     model._update_current_progress_remaining = update  # type: ignore[method-assign]
     update(model.num_timesteps, 0)
@@ -659,8 +668,17 @@ def _build_model(
 ) -> BaseAlgorithm:
     kwargs = dict(kwargs)
     policy = kwargs.pop("policy", "MlpPolicy")
+    schedule = kwargs.get("ent_coef")
+    if callable(schedule):
+        if not issubclass(cls, OnPolicyAlgorithm):
+            raise ValueError(
+                f"The {role} agent {cls.__name__} got a schedule for ent_coef ({schedule!r}); "
+                "only on-policy agents (PPO, A2C) take one. Off-policy agents take a number, or "
+                "'auto' / 'auto_<start>' for SAC's learned coefficient."
+            )
+        kwargs["ent_coef"] = float(schedule(1.0))
     try:
-        return cls(policy, view, seed=seed, device=device, **kwargs)
+        model = cls(policy, view, seed=seed, device=device, **kwargs)
     except AssertionError as e:  # SB3 checks its arguments with assert
         if "only supports" in str(e) or "action space" in str(e).lower():
             raise TypeError(
@@ -670,6 +688,9 @@ def _build_model(
         raise ValueError(f"Invalid arguments for the {role} agent {cls.__name__}: {e}") from e
     except TypeError as e:
         raise TypeError(f"Invalid arguments for the {role} agent {cls.__name__}: {e}") from e
+    if callable(schedule):
+        setattr(model, ENT_COEF_SCHEDULE, schedule)  # saved and loaded with the model
+    return model
 
 
 def _make_logger(verbose: int, tensorboard_log: str | None, name: str) -> Logger:
