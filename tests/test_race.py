@@ -76,6 +76,15 @@ def test_a_tiny_race_reports_every_method_and_resumes(tmp_path: Path) -> None:
         for model in ("best_model_held_out", "final_model_held_out"):
             assert 0.0 <= row[model]["mean_return"] <= 3.0  # three rewards in [0, 1]
 
+    # the pair played with each half greedy or sampled; MP-DQN has no halves and is skipped
+    gap = subprocess.run(
+        [sys.executable, str(ROOT / "benchmarks" / "greedy_gap.py"), runs[("mpdqn", 3)]["run_dir"],
+         runs[("hybrid-dqn-sac", 4)]["run_dir"], "--episodes", "3", "--json",
+         str(tmp_path / "gap.json")], capture_output=True, text=True, timeout=300, check=True)
+    assert "not a pair (mpdqn), skipped" in gap.stderr
+    (row,) = json.loads((tmp_path / "gap.json").read_text())["runs"]
+    assert row["seed"] == 4 and len(row) == 6
+
 
 def test_the_queue_alternates_methods_so_that_they_share_the_load() -> None:
     sys.path.insert(0, str(RACE.parent))

@@ -1,0 +1,109 @@
+"""Which half of a pair loses success when it acts greedily: a trained pair played four ways.
+
+A pair is trained with both agents sampling (or one, by ``partner_exploration``) and evaluated
+greedily. When its greedy success falls below its sampled success, the question is which half
+is to blame. This script plays each run's model (``--model final`` by default) on
+``--episodes`` episodes that no evaluation during training saw (reset seeds from
+``--first-seed`` on), four ways: both halves greedy, the discrete choice sampled, the parameters
+sampled, and both sampled. It prints one row per run::
+
+    python benchmarks/greedy_gap.py multirun/race-moving/Moving-v0/hybrid/seed31*
+
+Only pairs (``algo=hybrid``) have two halves to tell apart; other runs are skipped.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+#: (discrete choice greedy, parameters greedy), in the order of the printed columns.
+WAYS = ((True, True), (False, True), (True, False), (False, False))
+
+
+def load_pair(run_dir: Path, model: str) -> tuple[Any, Any]:
+    """The run's :class:`pamdp.HybridPolicy` ``model`` and one environment as it trained in."""
+    import torch
+
+    from pamdp.experiments.agents import BUILDERS, AgentContext
+    from pamdp.experiments.config import get_method
+    from pamdp.experiments.enjoy import make_env, model_path, run_config
+
+    torch.set_num_threads(1)
+    cfg = run_config(run_dir)
+    agent = BUILDERS[get_method("hybrid").kind](AgentContext(cfg, None, model_path(run_dir, model)))
+    return agent, make_env(cfg, None)
+
+
+def act(agent: Any, obs: np.ndarray, greedy_choice: bool, greedy_parameters: bool) -> Any:
+    """One PAMDP action of ``agent``, each half greedy or sampled (as :meth:`predict` does with
+    one flag for both)."""
+    from pamdp.hybrid.views import with_action
+
+    batch, _ = agent._observation_batch(obs)
+    discrete = agent.models["discrete"].predict(agent._observation_for("discrete", batch),
+                                                deterministic=greedy_choice)
+    k = np.asarray(discrete[0]).reshape(1).astype(np.int64)
+    seen = with_action(batch, k, agent.layout.n_actions) if agent.include_action else batch
+    normalized = agent.models["continuous"].predict(agent._observation_for("continuous", seen),
+                                                    deterministic=greedy_parameters)
+    parameters = agent.layout.to_env(np.asarray(normalized[0]).reshape(1, -1))
+    return agent.layout.action(int(k[0]), parameters[0])
+
+
+def success_rates(run_dir: Path, model: str, episodes: int, first_seed: int) -> list[float]:
+    agent, env = load_pair(run_dir, model)
+    rates = []
+    try:
+        for greedy_choice, greedy_parameters in WAYS:
+            successes = []
+            for episode in range(episodes):
+                obs, info = env.reset(seed=first_seed + episode)
+                done = False
+                while not done:
+                    obs, _, terminated, truncated, info = env.step(
+                        act(agent, obs, greedy_choice, greedy_parameters))
+                    done = terminated or truncated
+                successes.append(bool(info.get("is_success", False)))
+            rates.append(float(np.mean(successes)))
+    finally:
+        env.close()
+    return rates
+
+
+def main(argv: list[str] | None = None) -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("run_dirs", nargs="+", type=Path)
+    parser.add_argument("--model", default="final", choices=["final", "best"])
+    parser.add_argument("--episodes", type=int, default=200)
+    parser.add_argument("--first-seed", type=int, default=3_000_000)
+    parser.add_argument("--json", type=Path, default=None)
+    args = parser.parse_args(argv)
+    print(f"Success over {args.episodes} episodes from seed {args.first_seed}, {args.model} model")
+    print("| run | seed | both greedy | choice sampled | parameters sampled | both sampled |")
+    print("|---|---:|---:|---:|---:|---:|")
+    rows = []
+    for run_dir in args.run_dirs:
+        summary = json.loads((run_dir / "summary.json").read_text())
+        if summary.get("discrete") is None:
+            print(f"{run_dir}: not a pair ({summary.get('algo')}), skipped", file=sys.stderr)
+            continue
+        rates = success_rates(run_dir, args.model, args.episodes, args.first_seed)
+        rows.append({"run_dir": str(run_dir), "seed": summary["seed"],
+                     **{f"choice_{'greedy' if c else 'sampled'}_parameters_"
+                        f"{'greedy' if p else 'sampled'}": r for (c, p), r in zip(WAYS, rates)}})
+        print(f"| {run_dir} | {summary['seed']} | "
+              + " | ".join(f"{r:.0%}" for r in rates) + " |", flush=True)
+    if args.json is not None:
+        args.json.write_text(json.dumps({"model": args.model, "episodes": args.episodes,
+                                         "first_seed": args.first_seed, "runs": rows},
+                                        indent=1) + "\n")
+
+
+if __name__ == "__main__":
+    main()
