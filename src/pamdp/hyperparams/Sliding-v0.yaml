@@ -10,7 +10,7 @@ default:
     partner_epsilon: 0.1
     turn_steps: [512, 1024]
 # ppo-ppo: hand-set, DI-engine's H-PPO settings for gym-hybrid given to each PPO of the pair, both
-# learning rates annealed over the second half (as on Platform).
+# learning rates and the discrete entropy bonus annealed over the second half, docs/moving-sliding.md.
 ppo-ppo:
   total_timesteps: 300000
   hybrid:
@@ -22,7 +22,7 @@ ppo-ppo:
     n_steps: 3200
     batch_size: 320
     n_epochs: 10
-    ent_coef: 0.03
+    ent_coef: anneal_0.03_0.5
     policy_kwargs:
       net_arch: [256, 128, 64, 64]
   continuous:
