@@ -30,15 +30,11 @@ def load_pair(run_dir: Path, model: str) -> tuple[Any, Any]:
     """The run's :class:`pamdp.HybridPolicy` ``model`` and one environment as it trained in."""
     import torch
 
-    from pamdp.experiments.agents import BUILDERS, AgentContext
-    from pamdp.experiments.config import get_method
-    from pamdp.experiments.enjoy import make_env, model_path, run_config
+    from pamdp.experiments.enjoy import load_agent, make_env
 
     torch.set_num_threads(1)
-    cfg = run_config(run_dir)
-    agent = BUILDERS[get_method("hybrid").kind](AgentContext(cfg, None, model_path(run_dir, model)))
+    cfg, _, agent = load_agent(run_dir, model)
     return agent, make_env(cfg, None)
-
 
 def act(agent: Any, obs: np.ndarray, greedy_choice: bool, greedy_parameters: bool) -> Any:
     """One PAMDP action of ``agent``, each half greedy or sampled (as :meth:`predict` does with

@@ -31,16 +31,10 @@ def held_out(run_dir: Path, model: str, episodes: int, first_seed: int) -> dict[
     ``episodes`` greedy episodes reset from ``first_seed``, ``first_seed + 1``, ..."""
     import torch
 
-    from pamdp.experiments.agents import BUILDERS, AgentContext
-    from pamdp.experiments.config import get_method
-    from pamdp.experiments.enjoy import make_env, model_path, play, run_config
-    from pamdp.experiments.rundir import read_json
+    from pamdp.experiments.enjoy import load_agent, make_env, play
 
     torch.set_num_threads(1)
-    cfg = run_config(run_dir)
-    path = model_path(run_dir, model)
-    algo = (read_json(run_dir / "summary.json") or {}).get("algo", cfg.algo.name)
-    agent = BUILDERS[get_method(algo).kind](AgentContext(cfg, None, path))
+    cfg, _, agent = load_agent(run_dir, model)
     env = make_env(cfg, None)
     try:
         returns, successes, _ = play(agent, env, episodes, first_seed, True, False)

@@ -199,6 +199,7 @@ def plot(records: list[dict[str, Any]], methods: list[str], out: Path) -> list[P
     import matplotlib.pyplot as plt
 
     figures = []
+    out.mkdir(parents=True, exist_ok=True)
     for env in dict.fromkeys(r["env"] for r in records):
         fig, ax = plt.subplots(figsize=(6, 4))
         for method in methods:
@@ -215,7 +216,6 @@ def plot(records: list[dict[str, Any]], methods: list[str], out: Path) -> list[P
             ax.fill_between(steps[:n], mean - std, mean + std, alpha=0.2)
         ax.set(title=env, xlabel="PAMDP steps", ylabel="evaluation return")
         ax.legend()
-        out.mkdir(parents=True, exist_ok=True)
         path = out / f"race_{env}.png"
         fig.tight_layout()
         fig.savefig(path, dpi=100)

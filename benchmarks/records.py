@@ -192,7 +192,6 @@ def _envs(records: list[dict[str, Any]]) -> list[str]:
 
 def render(records: list[dict[str, Any]]) -> str:
     """The results page body: an overview, then one section per environment and record."""
-    digits = DIGITS
     lines = ["## Overview", "",
              "| env | method | budget | seeds | final return | final success | "
              "final success ≥ 0.9 | date | commit |",
@@ -206,13 +205,13 @@ def render(records: list[dict[str, Any]]) -> str:
                       if any(s is not None for s in success) else "—")
             lines.append(
                 f"| {env} | {record['method']} | {_budget(record)} | {len(runs)} | "
-                f"{_mean_std([run['final_return'] for run in runs], digits.get(env, 3))} | "
+                f"{_mean_std([run['final_return'] for run in runs], DIGITS.get(env, 3))} | "
                 f"{_mean_std(success, 3)} | {solved} | {record['date']} | "
                 f"`{record['commit'] or '—'}` |")
     for env in envs:
         lines += ["", f"## {env}"]
         for record in (r for r in records if r["env"] == env):
-            lines += _section(record, digits.get(env, 3))
+            lines += _section(record, DIGITS.get(env, 3))
     return "\n".join(lines) + "\n"
 
 
@@ -254,6 +253,13 @@ def _ratio(value: float | None, base: float | None) -> str:
     return "—" if value is None or not base else f"{value / base:.2f}"
 
 
+def _race_means(record: dict[str, Any]) -> tuple[float | None, ...]:
+    """The figures a race's ratios are taken of: final success, final return, wall time."""
+    return (_mean([run["final_success"] for run in record["runs"]]),
+            _mean([run["final_return"] for run in record["runs"]]),
+            record["race"]["wall_per_10k_s"])
+
+
 def render_race(records: list[dict[str, Any]], figure: Any = None) -> str:
     """The race page body: per environment, one table of every raced method, each figure's
     ratio to the reference that the environment's latest race names.
@@ -268,19 +274,14 @@ def render_race(records: list[dict[str, Any]], figure: Any = None) -> str:
         latest = max(rows, key=lambda r: r["date"])["race"]["reference"]
         base = next((r for r in reversed(rows) if r["method"] == latest), None)
 
-        def means(record: dict[str, Any]) -> tuple[float | None, ...]:
-            return (_mean([run["final_success"] for run in record["runs"]]),
-                    _mean([run["final_return"] for run in record["runs"]]),
-                    record["race"]["wall_per_10k_s"])
-
-        reference = means(base) if base else (None, None, None)
+        reference = _race_means(base) if base else (None, None, None)
         lines += ["", f"## {env}", "",
                   f"| method | budget | seeds | final success | final return | runs at ≥ 90 % | "
                   f"first ≥ 90 % (mean steps, wall) | wall per 10,000 steps | ratio to "
                   f"{latest} (success / return / wall) | date | commit |",
                   "|---|---|---|---:|---:|---:|---|---:|---|---|---|"]
         for record in rows:
-            race, values = record["race"], means(record)
+            race, values = record["race"], _race_means(record)
             seeds = record["seeds"]
             span = (f"{seeds[0]}–{seeds[-1]}" if seeds == list(range(seeds[0], seeds[-1] + 1))
                     and len(seeds) > 1 else ", ".join(map(str, seeds)))

@@ -75,6 +75,15 @@ def make_env(cfg: DictConfig, render_mode: str | None) -> gym.Env:
     return import_object(wrapper)(env) if wrapper else env
 
 
+def load_agent(run_dir: Path, model: str) -> tuple[DictConfig, Path, Any]:
+    """A run's configuration, the path of its ``model`` (see :func:`model_path`) and that
+    model loaded as the run's method (the pair or the baseline its ``summary.json`` names)."""
+    cfg = run_config(run_dir)
+    path = model_path(run_dir, model)
+    algo = (read_json(run_dir / "summary.json") or {}).get("algo", cfg.algo.name)
+    return cfg, path, BUILDERS[get_method(algo).kind](AgentContext(cfg, None, path))
+
+
 def check_output(path: Path) -> None:
     """Fail early on an output file that cannot be written.
 
@@ -169,14 +178,11 @@ def main(argv: Sequence[str] | None = None) -> int:
     if args.render and args.record:
         parser.error("choose one of --render and --record")
     try:
-        cfg = run_config(args.run_dir)
-        path = model_path(args.run_dir, args.model)
         if args.record is not None:
             check_output(args.record)
+        cfg, path, agent = load_agent(args.run_dir, args.model)
         render_mode = "rgb_array" if args.record is not None else args.render
         env = make_env(cfg, render_mode)
-        algo = (read_json(args.run_dir / "summary.json") or {}).get("algo", cfg.algo.name)
-        agent = BUILDERS[get_method(algo).kind](AgentContext(cfg, None, path))
         try:
             returns, successes, frames = play(
                 agent, env, args.episodes, args.seed, not args.stochastic, args.record is not None
