@@ -261,8 +261,9 @@ def _race_means(record: dict[str, Any]) -> tuple[float | None, ...]:
 
 
 def render_race(records: list[dict[str, Any]], figure: Any = None) -> str:
-    """The race page body: per environment, one table of every raced method, each figure's
-    ratio to the reference that the environment's latest race names.
+    """The race page body: per environment, one table of every raced method at its latest race
+    (earlier races of a method stay on the results page), each figure's ratio to the reference
+    that the environment's latest race names.
 
     :param figure: ``figure(env)``, the path of the environment's learning-curve figure
         relative to the page, or ``None`` where there is none.
@@ -270,9 +271,10 @@ def render_race(records: list[dict[str, Any]], figure: Any = None) -> str:
     lines: list[str] = []
     raced = [r for r in records if "race" in r]
     for env in _envs(raced):
-        rows = [r for r in raced if r["env"] == env]
+        # The last record of a method is its latest race (records are appended).
+        rows = list({r["method"]: r for r in raced if r["env"] == env}.values())
         latest = max(rows, key=lambda r: r["date"])["race"]["reference"]
-        base = next((r for r in reversed(rows) if r["method"] == latest), None)
+        base = next((r for r in rows if r["method"] == latest), None)
 
         reference = _race_means(base) if base else (None, None, None)
         lines += ["", f"## {env}", "",

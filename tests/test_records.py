@@ -217,6 +217,17 @@ def test_the_race_page_takes_ratios_to_the_reference_of_the_latest_race():
     assert "![Platform-v0: mean evaluation return" in page and "assets/race_Platform-v0.png" in page
 
 
+def test_the_race_page_shows_a_method_raced_twice_at_its_latest_race():
+    before = _raced("hybrid-ppo-ppo", [0.5, 0.5], "2026-12-20", "hybrid-ppo-ppo", 20.0)
+    peer = _raced("hppo", [1.0, 1.0], "2026-12-20", "hybrid-ppo-ppo", 10.0)
+    after = _raced("hybrid-ppo-ppo", [1.0, 0.9], "2026-12-20", "hybrid-ppo-ppo", 30.0)
+    page = records.render_race([before, peer, after])
+    assert page.count("| hybrid-ppo-ppo |") == 1 and "| 0.950 |" in page
+    assert "| 0.500 |" not in page  # the earlier race is on the results page only
+    # H-PPO's success 1.0 against the latest race's 0.95
+    assert "| hppo |" in page and "1.05 / " in page
+
+
 def test_the_committed_races_render():
     raced = [r for path in sorted((ROOT / "docs" / "results").glob("*.json"))
              for r in records.load_records(path) if "race" in r]

@@ -48,8 +48,9 @@ seeds, the runs interleaved on the 2 cores so that every method meets the same l
 (100 episodes); "runs at ≥ 90 %" counts the runs with an evaluation at ≥ 90 % success, and the
 next column is the mean over those runs of the first such evaluation. Ratios are to the
 reference that the domain's latest race names, pamdp's default pair for the domain; below 1.00
-on success or return, and above 1.00 on wall time, the method does worse than the pair. Every
-seed of every run is on the [Results](results.md) page.
+on success or return, and above 1.00 on wall time, the method does worse than the pair. Each
+method appears at its latest race on a domain; its earlier races, and every seed of every
+run, are on the [Results](results.md) page.
 """
 
 
