@@ -27,6 +27,7 @@ import json
 import math
 import subprocess
 import sys
+import threading
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -77,6 +78,35 @@ def method_overrides(method: str) -> list[str]:
             raise SystemExit(f"race.py: a pair is hybrid-<discrete>-<continuous>, got {method!r}")
         return ["algo=hybrid", f"discrete={parts[1]}", f"continuous={parts[2]}"]
     return [f"algo={method}"]
+
+
+class RaceClock:
+    """The race's wall time over every invocation on one ``--out`` folder, kept in
+    ``OUT/race-wall.json`` and brought up to date after every run. A race run in several goes,
+    or stopped and run again, reports the time it took in all; a re-run that only skips
+    finished runs adds its seconds, not the race's hours again."""
+
+    def __init__(self, path: Path) -> None:
+        self.path = path
+        self.seconds = 0.0
+        if path.exists():
+            try:
+                self.seconds = float(json.loads(path.read_text())["seconds"])
+            except (ValueError, KeyError, TypeError) as error:
+                raise SystemExit(f"race.py: {path} is not a race's wall time ({error}); "
+                                 "delete it to count from zero") from None
+        self._last = time.perf_counter()
+        self._lock = threading.Lock()
+
+    def tick(self) -> float:
+        """Add the time since the last tick; the race's wall time so far, in seconds."""
+        with self._lock:
+            now = time.perf_counter()
+            self.seconds += now - self._last
+            self._last = now
+            self.path.parent.mkdir(parents=True, exist_ok=True)
+            self.path.write_text(json.dumps({"seconds": self.seconds}) + "\n")
+            return self.seconds
 
 
 def train(run: Run, args: argparse.Namespace) -> dict[str, Any]:
@@ -305,12 +335,20 @@ def main(argv: list[str] | None = None) -> None:
     runs = queue(args.envs, args.methods, range(args.first_seed, args.first_seed + args.seeds))
     for env in args.envs:
         env_group(env)  # refuse an unknown domain before anything runs
-    start = time.perf_counter()
+    start, clock = time.perf_counter(), RaceClock(args.out / "race-wall.json")
+
+    def train_and_tick(run: Run) -> dict[str, Any]:
+        record = train(run, args)
+        clock.tick()
+        return record
+
     with concurrent.futures.ThreadPoolExecutor(args.jobs) as pool:
-        records = list(pool.map(lambda run: train(run, args), runs))
+        records = list(pool.map(train_and_tick, runs))
     rows = aggregate(records, args.methods)
+    wall = clock.tick()
     print(f"\nRace: {len(runs)} runs, {args.jobs} at a time, "
-          f"{(time.perf_counter() - start) / 60:.1f} min\n")
+          f"{(time.perf_counter() - start) / 60:.1f} min ({wall / 60:.1f} min over every "
+          f"invocation on {args.out})\n")
     print(table(rows))
     figures = plot(records, args.methods, args.figures or args.out)
     path = args.json or args.out / "race.json"
@@ -330,7 +368,6 @@ def main(argv: list[str] | None = None) -> None:
     if args.records is not None:
         from records import write_records
 
-        wall = time.perf_counter() - start
         write_records(args.records, _plain(results_records(records, rows, command, wall)))
         print(f"wrote {args.records}")
     failed = [r for r in records if r.get("status") != "finished"]

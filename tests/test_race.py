@@ -60,6 +60,10 @@ def test_a_tiny_race_reports_every_method_and_resumes(tmp_path: Path) -> None:
     again = race(tmp_path)  # finished runs are skipped, the same figures come back
     assert again.returncode == 0, again.stdout + again.stderr
     assert json.loads((tmp_path / "race.json").read_text())["summary"] == report["summary"]
+    # the records' wall time is the race's over both invocations, not the second's few seconds
+    wall = json.loads((tmp_path / "race-wall.json").read_text())["seconds"]
+    assert load_records(tmp_path / "records.json")[0]["wall_seconds"] == pytest.approx(wall)
+    assert wall > made[0]["wall_seconds"] >= sum(r["wall_time_s"] for r in runs.values()) / 2
 
     # the kept models, played on episodes that no evaluation saw: the same figures every time
     held_out = [sys.executable, str(ROOT / "benchmarks" / "held_out.py"),
@@ -97,6 +101,13 @@ def test_the_queue_alternates_methods_so_that_they_share_the_load() -> None:
         (100, "A-v0", "hybrid"), (100, "A-v0", "hppo"), (100, "B-v0", "hybrid"),
         (100, "B-v0", "hppo")]
     assert len(runs) == 8 and len({r.key for r in runs}) == 8
+
+
+def test_a_damaged_wall_time_file_is_named(tmp_path: Path) -> None:
+    (tmp_path / "race-wall.json").write_text("{}")
+    result = race(tmp_path)
+    assert result.returncode != 0 and "race-wall.json is not a race's wall time" in result.stderr
+    assert not (tmp_path / "race.json").exists()  # refused before anything ran
 
 
 def test_an_unknown_domain_is_refused_before_anything_runs(tmp_path: Path) -> None:
