@@ -36,6 +36,7 @@ def load_pair(run_dir: Path, model: str) -> tuple[Any, Any]:
     cfg, _, agent = load_agent(run_dir, model)
     return agent, make_env(cfg, None)
 
+
 def act(agent: Any, obs: np.ndarray, greedy_choice: bool, greedy_parameters: bool) -> Any:
     """One PAMDP action of ``agent``, each half greedy or sampled (as :meth:`predict` does with
     one flag for both)."""
