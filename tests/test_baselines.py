@@ -36,6 +36,7 @@ from pamdp.baselines.common import (
     ReplayBuffer,
     clone_module,
     epsilon_at,
+    epsilon_decayed,
     hard_update,
     invert_gradients,
     soft_update,
@@ -119,6 +120,37 @@ def test_epsilon_schedule() -> None:
     assert epsilon_at(500, 0.01, 1000) == pytest.approx(0.505)
     assert epsilon_at(1000, 0.01, 1000) == 0.01
     assert epsilon_at(5000, 0.01, 1000) == 0.01
+
+
+def test_exponential_epsilon_schedule_per_step() -> None:
+    assert epsilon_decayed(0, 0.1, 100_000) == 1.0
+    assert epsilon_decayed(100_000, 0.1, 100_000) == pytest.approx(0.1 + 0.9 / math.e)
+    assert epsilon_decayed(10**7, 0.1, 100_000) == pytest.approx(0.1)
+    agent = small_baseline("mpdqn", epsilon_decay_steps=50, epsilon_final=0.2)
+    agent.learn(total_timesteps=30)
+    assert agent.epsilon == pytest.approx(0.2 + 0.8 * math.exp(-30 / 50))
+    per_episode = small_baseline("mpdqn", epsilon_episodes=20, epsilon_final=0.2)
+    per_episode.learn(total_timesteps=30)  # 10 bandit episodes of 3 steps
+    assert per_episode.epsilon == pytest.approx(epsilon_at(10, 0.2, 20))
+
+
+@pytest.mark.parametrize("algo", ["mpdqn", "hsac"])
+def test_updates_every_train_freq_steps_with_gradient_steps_each(algo: str) -> None:
+    agent = small_baseline(algo, train_freq=4, gradient_steps=3)  # learning_starts 16
+    agent.learn(total_timesteps=40)
+    assert agent.num_updates == 3 * len(range(16, 41, 4))
+    every_step = small_baseline(algo)
+    every_step.learn(total_timesteps=40)
+    assert every_step.num_updates == 40 - 16 + 1
+
+
+@pytest.mark.parametrize(
+    ("field", "value"),
+    [("train_freq", 0), ("gradient_steps", 0), ("epsilon_decay_steps", 0)],
+)
+def test_bad_update_or_exploration_schedule_is_refused_by_name(field: str, value: int) -> None:
+    with pytest.raises(ValueError, match=field):
+        small_baseline("mpdqn", **{field: value})
 
 
 def test_ornstein_uhlenbeck_by_hand() -> None:
@@ -288,6 +320,15 @@ def test_published_hyperparameters() -> None:
     assert published_hyperparameters("paddpg", "Goal-v0")["lr_actor"] == 1e-7
     q = published_hyperparameters("qpamdp", "Goal-v0")
     assert q["basis_max_nonzero"] == 2 and q["parameter_features"][0] == (10, 11, 14, 15)
+    # DI-engine's gym-hybrid settings on Moving and Sliding; Platform keeps one update a step
+    moving = published_hyperparameters("mpdqn", "Moving-v0")
+    assert moving == published_hyperparameters("mpdqn", "Sliding-v0") and moving["multipass"]
+    assert (moving["gamma"], moving["train_freq"], moving["gradient_steps"]) == (0.99, 3200, 250)
+    assert moving["epsilon_decay_steps"] == 100_000 and moving["ou_theta"] == 1.0
+    platform = published_hyperparameters("mpdqn", "Platform-v0")
+    assert (platform["train_freq"], platform["gradient_steps"]) == (1, 1)
+    assert platform["epsilon_decay_steps"] is None
+    assert published_hyperparameters("pdqn", "Moving-v0")["gamma"] == 0.9
     with pytest.raises(ValueError, match="Unknown baseline"):
         published_hyperparameters("dqn", "Goal-v0")
     # ttollet/SARL's re-run settings (the seed paper's P-DQN and Q-PAMDP numbers)

@@ -90,10 +90,12 @@ def published_hyperparameters(
     arguments for the baseline class (every configuration field): the configuration's defaults
     updated by the blocks of :mod:`pamdp.baselines.hyperparams`.
 
-    :param algo: ``"pdqn"``, ``"mpdqn"``, ``"paddpg"``, ``"qpamdp"`` or ``"hppo"`` (whose
-        published settings are DI-engine's, on Moving-v0 and Sliding-v0).
-    :param env_id: ``"Platform-v0"`` or ``"Goal-v0"``; any other id gets the configuration
-        defaults (the Platform settings without domain-specific pieces).
+    :param algo: ``"pdqn"``, ``"mpdqn"``, ``"paddpg"``, ``"qpamdp"``, ``"hppo"`` or
+        ``"hsac"``. On Moving-v0 and Sliding-v0 the published settings of ``"hppo"`` and
+        ``"mpdqn"`` are DI-engine's.
+    :param env_id: ``"Platform-v0"`` or ``"Goal-v0"`` (and Moving-v0, Sliding-v0 where
+        DI-engine publishes settings); any other id gets the configuration defaults (the
+        Platform settings without domain-specific pieces).
     :param domain_specific: ``False`` gives the "vanilla" variant: no Goal keeper features
         (``domain_features=False``) and no hand-made initial parameters
         (``initial_parameter_weights=None``, ``initial_parameter_bias=None``; for Q-PAMDP also

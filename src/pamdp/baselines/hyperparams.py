@@ -66,6 +66,36 @@ _PDQN_GOAL: dict[str, Any] = {
     "parameter_output_std": 1e-5,
 }
 
+#: DI-engine's MP-DQN configuration for gym-hybrid (opendilab/DI-engine,
+#: dizoo/gym_hybrid/config/gym_hybrid_mpdqn_config.py; env_id Moving-v0, its comment names
+#: Sliding-v0 too; stop_value 1.8), mapped onto the reference's MP-DQN: discount 0.99,
+#: batch_size 320, both learning rates 3e-4, target_theta 0.001 for both target networks, a
+#: replay of 1e6, ε from 1 to 0.1 with exponential decay over 1e5 steps, Gaussian noise of
+#: σ 0.1 on the parameters in [-1, 1] (an OU process with θ = 1), raw observations, and
+#: DI-engine's [128, 128, 64] encoder width as the hidden layers of both networks.
+#: update_per_collect 500 after every n_sample 3200 with update_circle 10 alternates the two
+#: networks in blocks of five, so each gets 250 updates per 3,200 steps: here ``train_freq``
+#: 3200 and ``gradient_steps`` 250, both networks at each. Not carried over: DI-engine's
+#: separate state encoders, dueling Q head and tanh parameter head, and its loss for the
+#: parameters (the sum of the K Q-values; the reference's inverting gradients are kept).
+_MPDQN_DI_ENGINE_GYM_HYBRID: dict[str, Any] = {
+    "gamma": 0.99,
+    "batch_size": 320,
+    "replay_capacity": 1_000_000,
+    "train_freq": 3200,
+    "gradient_steps": 250,
+    "lr_q": 3e-4,
+    "lr_parameters": 3e-4,
+    "tau_q": 0.001,
+    "tau_parameters": 0.001,
+    "hidden_layers": (128, 128, 64),
+    "epsilon_final": 0.1,
+    "epsilon_decay_steps": 100_000,
+    "ou_theta": 1.0,
+    "ou_sigma": 0.1,
+    "scale_state": False,
+}
+
 #: The reference settings (the dataclass defaults are their Platform settings).
 REFERENCE: Table = {
     "pdqn": {
@@ -77,6 +107,8 @@ REFERENCE: Table = {
         "default": {"multipass": True},
         "Platform-v0": _DEEP_PLATFORM,
         "Goal-v0": {**_DEEP_GOAL, **_PDQN_GOAL},
+        "Moving-v0": _MPDQN_DI_ENGINE_GYM_HYBRID,
+        "Sliding-v0": _MPDQN_DI_ENGINE_GYM_HYBRID,
     },
     "paddpg": {
         "Platform-v0": _DEEP_PLATFORM,

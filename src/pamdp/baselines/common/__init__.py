@@ -23,7 +23,7 @@ from pamdp.baselines.common.layers import (
     soft_update,
     trainable_pairs,
 )
-from pamdp.baselines.common.noise import OrnsteinUhlenbeckNoise, epsilon_at
+from pamdp.baselines.common.noise import OrnsteinUhlenbeckNoise, epsilon_at, epsilon_decayed
 from pamdp.baselines.common.off_policy import (
     NoisyExplorationAgent,
     NoisyExplorationConfig,
@@ -49,6 +49,7 @@ __all__ = [
     "as_tuples",
     "clone_module",
     "epsilon_at",
+    "epsilon_decayed",
     "goal_features",
     "hard_update",
     "invert_gradients",

@@ -1,7 +1,9 @@
-"""Exploration of the off-policy baselines: Ornstein–Uhlenbeck parameter noise and the
-reference's per-episode ε schedule."""
+"""Exploration of the off-policy baselines: Ornstein–Uhlenbeck parameter noise, the
+reference's per-episode ε schedule and DI-engine's per-step exponential one."""
 
 from __future__ import annotations
+
+import math
 
 import numpy as np
 
@@ -31,3 +33,9 @@ def epsilon_at(episodes_done: int, final: float, episodes: int) -> float:
     if episodes_done >= episodes:
         return final
     return 1.0 - (1.0 - final) * episodes_done / episodes
+
+
+def epsilon_decayed(steps_done: int, final: float, decay_steps: int) -> float:
+    """DI-engine's ``exp`` ε schedule: ``final + (1 − final)·exp(−steps_done / decay_steps)``,
+    1 at the first step."""
+    return final + (1.0 - final) * math.exp(-steps_done / decay_steps)

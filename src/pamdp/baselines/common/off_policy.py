@@ -13,7 +13,7 @@ import torch
 
 from pamdp.baselines.common.base import BaselineAgent
 from pamdp.baselines.common.buffers import ReplayBuffer
-from pamdp.baselines.common.noise import OrnsteinUhlenbeckNoise, epsilon_at
+from pamdp.baselines.common.noise import OrnsteinUhlenbeckNoise, epsilon_at, epsilon_decayed
 from pamdp.baselines.common.preprocessing import StackConfig
 
 
@@ -27,6 +27,10 @@ class OffPolicyConfig(StackConfig):
     replay_capacity: int = 10_000
     #: updates start once the step counter reaches max(batch_size, learning_starts)
     learning_starts: int = 500
+    #: ``gradient_steps`` updates after every ``train_freq`` steps (the reference: 1 and 1;
+    #: DI-engine's collect-then-train loop: its ``n_sample`` and ``update_per_collect``)
+    train_freq: int = 1
+    gradient_steps: int = 1
 
 
 @dataclass(frozen=True)
@@ -35,6 +39,10 @@ class NoisyExplorationConfig(OffPolicyConfig):
 
     epsilon_final: float = 0.01
     epsilon_episodes: int = 1000
+    #: ``None``: ε falls linearly per episode over ``epsilon_episodes`` (the reference); a
+    #: number: ε = final + (1 − final)·exp(−t / epsilon_decay_steps) after t steps (DI-engine's
+    #: ``exp`` decay)
+    epsilon_decay_steps: int | None = None
     ou_noise: bool = True
     ou_theta: float = 0.15
     ou_sigma: float = 1e-4
@@ -65,6 +73,9 @@ class OffPolicyAgent(BaselineAgent):
     def _build_off_policy(self, stored_dim: int) -> None:
         """The replay buffer (``stored_dim`` continuous values per transition) and the loop's
         state."""
+        for name in ("train_freq", "gradient_steps"):
+            if getattr(self.config, name) < 1:
+                raise ValueError(f"{name} must be >= 1, got {getattr(self.config, name)}.")
         self.replay = ReplayBuffer(self.config.replay_capacity, self.pipeline.dim, stored_dim)
         self.num_updates = 0
         self._live: tuple[np.ndarray, int, np.ndarray, np.ndarray] | None = None
@@ -88,9 +99,10 @@ class OffPolicyAgent(BaselineAgent):
             next_obs, reward, terminated, truncated, _ = self._env_step(k, params)
             next_k, next_stored, next_params = self._act(next_obs, explore=True)
             self.replay.add(obs, k, stored, reward * c.reward_scale, next_obs, terminated)
-            if self.num_timesteps >= learning_starts:
-                self._update()
-                self.num_updates += 1
+            if self.num_timesteps >= learning_starts and self.num_timesteps % c.train_freq == 0:
+                for _ in range(c.gradient_steps):
+                    self._update()
+                    self.num_updates += 1
             if terminated or truncated:
                 self._live = None
             else:
@@ -121,14 +133,18 @@ class NoisyExplorationAgent(OffPolicyAgent):
     def _build_off_policy(self, stored_dim: int) -> None:
         super()._build_off_policy(stored_dim)
         c = self.config
+        if c.epsilon_decay_steps is not None and c.epsilon_decay_steps < 1:
+            raise ValueError(f"epsilon_decay_steps must be >= 1 or None, got "
+                             f"{c.epsilon_decay_steps}.")
         self.noise = OrnsteinUhlenbeckNoise(self.layout.dim, c.ou_theta, c.ou_sigma, c.ou_mu)
 
     @property
     def epsilon(self) -> float:
         """The current ε of the discrete exploration."""
-        return epsilon_at(
-            self.num_episodes, self.config.epsilon_final, self.config.epsilon_episodes
-        )
+        c = self.config
+        if c.epsilon_decay_steps is not None:
+            return epsilon_decayed(self.num_timesteps, c.epsilon_final, c.epsilon_decay_steps)
+        return epsilon_at(self.num_episodes, c.epsilon_final, c.epsilon_episodes)
 
     def _explore_parameters(self, k: int, params: np.ndarray) -> np.ndarray:
         """Add the chosen action's slice of the OU process (every call advances it)."""
