@@ -25,6 +25,8 @@ import concurrent.futures
 import datetime
 import json
 import math
+import os
+import socket
 import subprocess
 import sys
 import threading
@@ -107,6 +109,53 @@ class RaceClock:
             self.path.parent.mkdir(parents=True, exist_ok=True)
             self.path.write_text(json.dumps({"seconds": self.seconds}) + "\n")
             return self.seconds
+
+
+class RaceLock:
+    """One race at a time on an ``--out`` folder: ``OUT/race.lock`` names the holder.
+
+    Two races on one folder would launch the same runs twice and overwrite each other's wall
+    time. A lock whose process has died (on this host) is taken over; one held by a live
+    process, or by another host, is refused with its holder named.
+    """
+
+    def __init__(self, path: Path) -> None:
+        self.path = path
+
+    def __enter__(self) -> RaceLock:
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+        holder = {"pid": os.getpid(), "host": socket.gethostname(), "command": sys.argv}
+        for _ in range(2):
+            try:
+                with self.path.open("x", encoding="utf-8") as out:
+                    json.dump(holder, out)
+                return self
+            except FileExistsError:
+                if not self._stale():
+                    raise SystemExit(
+                        f"race.py: another race holds {self.path} ({self.path.read_text()}); "
+                        "wait for it, or delete the file if that process is gone") from None
+                self.path.unlink(missing_ok=True)
+        raise SystemExit(f"race.py: could not take {self.path}")
+
+    def _stale(self) -> bool:
+        try:
+            holder = json.loads(self.path.read_text())
+            pid, host = int(holder["pid"]), holder["host"]
+        except (OSError, ValueError, KeyError, TypeError):
+            return False  # unreadable: let a person decide
+        if host != socket.gethostname():
+            return False
+        try:
+            os.kill(pid, 0)
+        except ProcessLookupError:
+            return True
+        except PermissionError:
+            return False
+        return False
+
+    def __exit__(self, *exc: object) -> None:
+        self.path.unlink(missing_ok=True)
 
 
 def train(run: Run, args: argparse.Namespace) -> dict[str, Any]:
@@ -335,6 +384,12 @@ def main(argv: list[str] | None = None) -> None:
     runs = queue(args.envs, args.methods, range(args.first_seed, args.first_seed + args.seeds))
     for env in args.envs:
         env_group(env)  # refuse an unknown domain before anything runs
+    with RaceLock(args.out / "race.lock"):
+        race(args, runs, argv)
+
+
+def race(args: argparse.Namespace, runs: list[Run], argv: list[str] | None) -> None:
+    """Run the queue (two runs at a time by default), then print and write the results."""
     start, clock = time.perf_counter(), RaceClock(args.out / "race-wall.json")
 
     def train_and_tick(run: Run) -> dict[str, Any]:

@@ -29,6 +29,7 @@ def race(out: Path, *args: str) -> subprocess.CompletedProcess:
 def test_a_tiny_race_reports_every_method_and_resumes(tmp_path: Path) -> None:
     result = race(tmp_path)
     assert result.returncode == 0, result.stdout + result.stderr
+    assert not (tmp_path / "race.lock").exists()  # the folder is free for the next race
     report = json.loads((tmp_path / "race.json").read_text())
     assert report["kind"] == "race" and report["command"].startswith("python benchmarks/race.py")
     runs = {(r["method"], r["seed"]): r for r in report["runs"]}
@@ -117,3 +118,31 @@ def test_an_unknown_domain_is_refused_before_anything_runs(tmp_path: Path) -> No
     )
     assert result.returncode != 0 and "no env config group has id 'Nowhere-v0'" in result.stderr
     assert not any(tmp_path.iterdir())
+
+
+def test_a_second_race_on_one_folder_is_refused_and_names_the_holder(tmp_path: Path) -> None:
+    import os
+    import socket
+
+    lock = tmp_path / "race.lock"
+    holder = {"pid": os.getpid(), "host": socket.gethostname(), "command": ["race.py"]}
+    lock.write_text(json.dumps(holder))
+    result = race(tmp_path)
+    assert result.returncode != 0
+    assert "another race holds" in result.stderr and str(os.getpid()) in result.stderr
+    assert json.loads(lock.read_text()) == holder  # the holder's lock is left alone
+    assert not (tmp_path / "race.json").exists() and not (tmp_path / "PamdpBandit-v0").exists()
+
+
+def test_a_lock_left_by_a_dead_race_is_taken_over_and_released(tmp_path: Path) -> None:
+    import socket
+
+    gone = subprocess.Popen([sys.executable, "-c", "pass"])
+    gone.wait()
+    lock = tmp_path / "race.lock"
+    lock.write_text(json.dumps({"pid": gone.pid, "host": socket.gethostname(), "command": []}))
+    (tmp_path / "race-wall.json").write_text("{}")  # stops the race right after the lock
+    result = race(tmp_path)
+    assert "race-wall.json is not a race's wall time" in result.stderr, result.stderr
+    assert "another race holds" not in result.stderr
+    assert not lock.exists()  # released on the way out
