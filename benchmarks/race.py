@@ -25,8 +25,6 @@ import concurrent.futures
 import datetime
 import json
 import math
-import os
-import socket
 import subprocess
 import sys
 import threading
@@ -115,44 +113,35 @@ class RaceLock:
     """One race at a time on an ``--out`` folder: ``OUT/race.lock`` names the holder.
 
     Two races on one folder would launch the same runs twice and overwrite each other's wall
-    time. A lock whose process has died (on this host) is taken over; one held by a live
-    process, or by another host, is refused with its holder named.
+    time. A lock whose process has died (on this machine) is taken over; one held by a live
+    process, or from another machine, is refused with its holder named.
     """
 
     def __init__(self, path: Path) -> None:
         self.path = path
 
     def __enter__(self) -> RaceLock:
+        from pamdp.experiments.processes import process_alive, this_machine, worker_identity
+
         self.path.parent.mkdir(parents=True, exist_ok=True)
-        holder = {"pid": os.getpid(), "host": socket.gethostname(), "command": sys.argv}
+        holder = {**worker_identity(), "command": sys.argv}
         for _ in range(2):
             try:
                 with self.path.open("x", encoding="utf-8") as out:
                     json.dump(holder, out)
                 return self
             except FileExistsError:
-                if not self._stale():
+                try:
+                    held = json.loads(self.path.read_text())
+                    stale = held["machine"] == this_machine() and not process_alive(held)
+                except (OSError, ValueError, KeyError, TypeError):
+                    stale = False  # unreadable: let a person decide
+                if not stale:
                     raise SystemExit(
                         f"race.py: another race holds {self.path} ({self.path.read_text()}); "
                         "wait for it, or delete the file if that process is gone") from None
                 self.path.unlink(missing_ok=True)
         raise SystemExit(f"race.py: could not take {self.path}")
-
-    def _stale(self) -> bool:
-        try:
-            holder = json.loads(self.path.read_text())
-            pid, host = int(holder["pid"]), holder["host"]
-        except (OSError, ValueError, KeyError, TypeError):
-            return False  # unreadable: let a person decide
-        if host != socket.gethostname():
-            return False
-        try:
-            os.kill(pid, 0)
-        except ProcessLookupError:
-            return True
-        except PermissionError:
-            return False
-        return False
 
     def __exit__(self, *exc: object) -> None:
         self.path.unlink(missing_ok=True)

@@ -122,10 +122,11 @@ def test_an_unknown_domain_is_refused_before_anything_runs(tmp_path: Path) -> No
 
 def test_a_second_race_on_one_folder_is_refused_and_names_the_holder(tmp_path: Path) -> None:
     import os
-    import socket
+
+    from pamdp.experiments.processes import worker_identity
 
     lock = tmp_path / "race.lock"
-    holder = {"pid": os.getpid(), "host": socket.gethostname(), "command": ["race.py"]}
+    holder = {**worker_identity(), "command": ["race.py"]}
     lock.write_text(json.dumps(holder))
     result = race(tmp_path)
     assert result.returncode != 0
@@ -135,12 +136,13 @@ def test_a_second_race_on_one_folder_is_refused_and_names_the_holder(tmp_path: P
 
 
 def test_a_lock_left_by_a_dead_race_is_taken_over_and_released(tmp_path: Path) -> None:
-    import socket
+    from pamdp.experiments.processes import worker_identity
 
     gone = subprocess.Popen([sys.executable, "-c", "pass"])
     gone.wait()
     lock = tmp_path / "race.lock"
-    lock.write_text(json.dumps({"pid": gone.pid, "host": socket.gethostname(), "command": []}))
+    lock.write_text(json.dumps({**worker_identity(), "pid": gone.pid, "start": None,
+                                "command": []}))
     (tmp_path / "race-wall.json").write_text("{}")  # stops the race right after the lock
     result = race(tmp_path)
     assert "race-wall.json is not a race's wall time" in result.stderr, result.stderr

@@ -24,10 +24,11 @@ import pamdp.presets
 from pamdp.algos import algorithm_names
 from pamdp.evaluation import Evaluation
 from pamdp.experiments import tune as T
+from pamdp.experiments.processes import worker_identity
 from pamdp.experiments.tune import cli, objective, preset, workers
 from pamdp.experiments.tune.preset import PRESET_ATTR
 from pamdp.experiments.tune.settings import make_settings
-from pamdp.experiments.tune.storage import HEARTBEAT_ATTR, WORKER_ATTR, worker_identity
+from pamdp.experiments.tune.storage import HEARTBEAT_ATTR, WORKER_ATTR
 from pamdp.hybrid import HybridPolicy
 from pamdp.presets import GENERIC_PRESET_FILE, env_preset_file, load_preset
 

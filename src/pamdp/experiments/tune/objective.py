@@ -32,10 +32,11 @@ import optuna
 
 from pamdp.checks import one_line
 from pamdp.evaluation import Evaluation
+from pamdp.experiments.processes import worker_identity
 from pamdp.experiments.tune.preset import PRESET_ATTR
 from pamdp.experiments.tune.settings import Settings
 from pamdp.experiments.tune.spaces import is_baseline, parse_pair, sample_hyperparams
-from pamdp.experiments.tune.storage import WORKER_ATTR, heartbeat, worker_identity
+from pamdp.experiments.tune.storage import WORKER_ATTR, heartbeat
 from pamdp.presets import env_factory, sb3_arguments
 
 

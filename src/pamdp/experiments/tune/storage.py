@@ -16,13 +16,11 @@ import contextlib
 import functools
 import logging
 import os
-import socket
 import threading
 import time
 import warnings
-from collections.abc import Iterator, Mapping
+from collections.abc import Iterator
 from pathlib import Path
-from typing import Any
 
 import optuna
 from optuna.exceptions import ExperimentalWarning
@@ -30,6 +28,7 @@ from optuna.storages import BaseStorage
 from optuna.trial import FrozenTrial, TrialState
 
 from pamdp.checks import one_line
+from pamdp.experiments.processes import process_alive, this_machine
 from pamdp.experiments.tune.preset import PRESET_ATTR
 
 WORKER_ATTR = "pamdp:worker"
@@ -107,52 +106,6 @@ def retry_trial(study: optuna.Study, trial: FrozenTrial, max_retry: int | None =
     )
 
 
-def _proc_stat(pid: int) -> list[str] | None:
-    try:
-        with open(f"/proc/{pid}/stat", encoding="ascii", errors="replace") as f:
-            return f.read().rpartition(")")[2].split()
-    except OSError:
-        return None
-
-
-def _machine() -> str:
-    """This machine (and pid namespace): pids are only comparable within one."""
-    parts = [socket.gethostname()]
-    with contextlib.suppress(OSError):
-        parts.append(Path("/proc/sys/kernel/random/boot_id").read_text().strip())
-    with contextlib.suppress(OSError):
-        parts.append(os.readlink("/proc/self/ns/pid"))
-    return "|".join(parts)
-
-
-def worker_identity() -> dict[str, Any]:
-    stat = _proc_stat(os.getpid())
-    return {
-        "host": socket.gethostname(),
-        "machine": _machine(),
-        "pid": os.getpid(),
-        "start": stat[19] if stat else None,
-    }
-
-
-def _process_alive(worker: Mapping[str, Any]) -> bool:
-    """Whether the worker process recorded in ``worker`` (same machine) still runs."""
-    pid = int(worker["pid"])
-    if pid == os.getpid():
-        return False  # we run no trial while we look, so it is a leftover of a reused pid
-    stat = _proc_stat(pid)
-    if stat is not None:
-        start = worker.get("start")
-        return stat[0] != "Z" and (start is None or stat[19] == start)
-    try:
-        os.kill(pid, 0)
-    except ProcessLookupError:
-        return False
-    except PermissionError:
-        return True
-    return True
-
-
 def uses_own_heartbeat(storage: BaseStorage) -> bool:
     """Whether trials need this module's heartbeat: shared storages without Optuna's."""
     from optuna.storages._heartbeat import is_heartbeat_enabled
@@ -176,10 +129,10 @@ def fail_stale_trials(
     if isinstance(storage, optuna.storages.InMemoryStorage):
         return []  # one process: nothing can be left behind
     own_heartbeat = uses_own_heartbeat(storage)
-    machine, now, failed = _machine(), time.time(), []
+    machine, now, failed = this_machine(), time.time(), []
     for trial in study.get_trials(deepcopy=False, states=(TrialState.RUNNING,)):
         worker = trial.system_attrs.get(WORKER_ATTR)
-        dead = bool(worker) and worker.get("machine") == machine and not _process_alive(worker)
+        dead = bool(worker) and worker.get("machine") == machine and not process_alive(worker)
         if not dead and own_heartbeat:
             started = trial.datetime_start.timestamp() if trial.datetime_start else now
             last = max(float(trial.system_attrs.get(HEARTBEAT_ATTR, 0.0)), started)
