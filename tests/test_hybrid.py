@@ -154,6 +154,58 @@ def test_hand_over_stores_exactly_the_environment_sequence():
                                            atol=1e-5)
 
 
+@pytest.mark.parametrize("normalize", [False, True])
+def test_shared_experience_gives_each_replay_buffer_every_step_in_order(normalize):
+    StepLog.steps, StepLog.resets = [], 0
+    agent = pamdp.HybridPolicy(
+        lambda: StepLog(gym.make(BANDIT)),
+        discrete=("dqn", {"learning_starts": 1_000}),
+        continuous=("sac", {"learning_starts": 1_000}),
+        turn_steps=(7, 5),
+        share_experience=True,
+        normalize=normalize,
+        seed=0,
+    )
+    agent.learn(60)
+    assert len(StepLog.steps) == 60
+    layout = agent.layout
+    for role, model in agent.models.items():
+        buffer = model.replay_buffer
+        assert buffer.size() == 60, f"the {role} agent must store its partner's steps too"
+        for i, (obs, (k, params), reward, next_obs, done) in enumerate(StepLog.steps):
+            # unnormalised, as SB3 stores its own steps under VecNormalize
+            np.testing.assert_allclose(buffer.observations[i, 0][:3], obs, rtol=1e-6)
+            if not (normalize and done):  # SB3 round-trips a terminal one through the clip
+                np.testing.assert_allclose(buffer.next_observations[i, 0][:3], next_obs,
+                                           rtol=1e-6)
+            assert buffer.rewards[i, 0] == pytest.approx(reward, rel=1e-6)
+            assert bool(buffer.dones[i, 0]) == done
+            if role == "discrete":
+                assert buffer.actions[i, 0, 0] == k
+            else:
+                np.testing.assert_array_equal(buffer.observations[i, 0][3:], np.eye(3)[k])
+                assert buffer.next_observations[i, 0][3:].sum() == 1  # the partner's next k
+                sent = layout.to_normalized(layout.join(params))[layout.slices[k]]
+                np.testing.assert_allclose(buffer.actions[i, 0][layout.slices[k]], sent,
+                                           atol=1e-5)
+
+
+def test_shared_experience_is_saved_and_needs_a_replay_buffer(tmp_path):
+    agent = pamdp.HybridPolicy(BANDIT, FAST["ppo"], FAST["td3"], share_experience=True, seed=0)
+    agent.learn(64)
+    assert agent.models["continuous"].replay_buffer.size() == 64  # PPO's steps too
+    agent.save(tmp_path / "agent")
+    loaded = pamdp.HybridPolicy.load(tmp_path / "agent.zip", env=BANDIT)
+    assert loaded.share_experience and loaded._share in loaded.live.listeners
+    with pytest.raises(ValueError, match=r"share_experience=True needs an off-policy agent.*PPO"):
+        pamdp.HybridPolicy(BANDIT, FAST["ppo"], FAST["ppo"], share_experience=True)
+    with pytest.raises(TypeError, match="share_experience must be True or False"):
+        pamdp.HybridPolicy(BANDIT, FAST["ppo"], FAST["td3"], share_experience="yes")
+    plain = pamdp.HybridPolicy(BANDIT, FAST["ppo"], FAST["td3"], seed=0)
+    plain.learn(64)
+    assert plain.models["continuous"].replay_buffer.size() < 64 and not plain.live.listeners
+
+
 # --- schedules progress over the whole run ------------------------------------------------------
 @pytest.mark.slow
 def test_exploration_and_learning_rate_schedules_run_over_the_whole_learn_call():

@@ -48,7 +48,13 @@ from pamdp.hybrid.normalization import (
     normalization_from_meta,
     normalize_observation,
 )
-from pamdp.hybrid.views import DiscreteView, ParameterView, make_views, with_action
+from pamdp.hybrid.views import (
+    DiscreteView,
+    PamdpTransition,
+    ParameterView,
+    make_views,
+    with_action,
+)
 from pamdp.save_util import (
     LAYOUT_SCHEMA,
     CheckpointFormat,
@@ -150,6 +156,12 @@ class HybridPolicy(PamdpAgent):
         of ``k``. Rewards are divided by the standard deviation of the view's discounted return
         (with that agent's ``gamma``), after ``reward_scale``, which then matters only through
         ``clip_reward`` and ``epsilon``. The statistics are saved in the checkpoint.
+    :param share_experience: whether each off-policy agent (DQN, SAC, TD3, …) also stores the
+        PAMDP steps of its partner's turns in its replay buffer, as its own view would have
+        shown them, so that it learns from every step of the run rather than from its share.
+        Its number of updates is unchanged. The parameter view's next ``k`` is drawn from the
+        discrete partner, as in the agent's own steps; the discrete agent's stored steps carry
+        the parameters the continuous agent explored with.
     :param seed: seed of the agents and the environments; the same seed gives the same run.
     :param device: torch device of both agents.
     :param tensorboard_log: directory for TensorBoard logs, one run per agent, named
@@ -184,6 +196,7 @@ class HybridPolicy(PamdpAgent):
         partner_epsilon: float | str = 0.0,
         reward_scale: float = 1.0,
         normalize: bool | str | Mapping[str, Any] | None = False,
+        share_experience: bool = False,
         seed: int | None = None,
         device: str = "auto",
         tensorboard_log: str | None = None,
@@ -202,6 +215,9 @@ class HybridPolicy(PamdpAgent):
         self._partner_epsilon = _epsilon_schedule(partner_epsilon)
         self.reward_scale = _check_reward_scale(reward_scale)
         self.normalize = Normalization.parse(normalize)
+        if not isinstance(share_experience, bool):
+            raise TypeError(f"share_experience must be True or False, got {share_experience!r}.")
+        self.share_experience = share_experience
         self.seed = seed
         self.verbose = verbose
         self.tensorboard_log = tensorboard_log
@@ -277,6 +293,15 @@ class HybridPolicy(PamdpAgent):
             self._observation_for("continuous", obs), deterministic=greedy_continuous
         )[0]
         self.views["continuous"].partner = choose_k
+        self._turn: Role | None = None
+        if self.share_experience:
+            if not any(_replay_buffer(m) is not None for m in self.models.values()):
+                raise ValueError(
+                    "share_experience=True needs an off-policy agent with a replay buffer "
+                    f"(DQN, SAC, TD3, ...); {type(discrete).__name__} and "
+                    f"{type(continuous).__name__} have none."
+                )
+            self.live.listeners.append(self._share)
         for role in _ROLES:
             model = self.models[role]
             name = f"{role}_{type(model).__name__}"
@@ -284,6 +309,18 @@ class HybridPolicy(PamdpAgent):
             normalizer = model.get_vec_normalize_env()
             if normalizer is not None:
                 normalizer.gamma = model.gamma  # the view's return is discounted as its agent's
+
+    def _share(self, step: PamdpTransition) -> None:
+        """Store a step of one agent's turn in the other's replay buffer (``share_experience``).
+        Like SB3 under ``VecNormalize``, the buffer keeps the view's unnormalised values."""
+        if self._turn is None:  # a view stepped outside learn(): nobody's turn
+            return
+        for role, model in self.models.items():
+            buffer = _replay_buffer(model)
+            if role == self._turn or buffer is None:
+                continue
+            obs, actions, next_obs = self.views[role].experience(step)
+            buffer.add(obs, next_obs, actions, step.rewards, step.dones, step.infos)
 
     def _turn_lengths(self, turn_steps: int | tuple[int, int] | None) -> dict[Role, int]:
         wanted = DEFAULT_TURN_STEPS
@@ -382,6 +419,7 @@ class HybridPolicy(PamdpAgent):
                     if remaining <= 0 or (evaluator and evaluator.stopped):
                         break
                     self._hand_over(role)
+                    self._turn = role
                     self.models[role].learn(
                         min(self.turn_steps[role], remaining),
                         callback=callbacks[role],
@@ -391,6 +429,7 @@ class HybridPolicy(PamdpAgent):
             if evaluator is not None and not evaluator.stopped:
                 evaluator.maybe_evaluate(force=True)
         finally:
+            self._turn = None
             if bar is not None:
                 bar.close()
         return self
@@ -450,6 +489,7 @@ class HybridPolicy(PamdpAgent):
             "partner_exploration": self.partner_exploration,
             "partner_epsilon": self.partner_epsilon,
             "reward_scale": self.reward_scale,
+            "share_experience": self.share_experience,
             "normalization": None if self.normalize is None else {
                 "settings": self.normalize.to_meta(),
                 **{role: self.statistics[role].to_meta() for role in _ROLES},
@@ -499,6 +539,10 @@ class HybridPolicy(PamdpAgent):
             self.partner_epsilon = meta["partner_epsilon"]
             self._partner_epsilon = _epsilon_schedule(self.partner_epsilon)
             self.reward_scale = _check_reward_scale(meta.get("reward_scale", 1.0))
+            self.share_experience = meta.get("share_experience", False)
+            if not isinstance(self.share_experience, bool):
+                raise ValueError(f"share_experience must be true or false, got "
+                                 f"{self.share_experience!r}.")
             self.normalize, self.statistics = normalization_from_meta(
                 meta.get("normalization"), int(np.prod(meta["observation_shape"]))
             )
@@ -589,6 +633,11 @@ class _TurnCallback(BaseCallback):
             self.evaluator.maybe_evaluate()
             return not self.evaluator.stopped
         return True
+
+
+def _replay_buffer(model: BaseAlgorithm) -> Any:
+    """``model``'s replay buffer, or ``None`` for an on-policy algorithm."""
+    return getattr(model, "replay_buffer", None)
 
 
 def _renamed_turn_steps(turn_steps: Any, cycle_steps: Any) -> Any:

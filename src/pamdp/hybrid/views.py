@@ -10,6 +10,7 @@ action space, so any SB3 algorithm can learn in it unmodified.
 from __future__ import annotations
 
 from collections.abc import Callable, Sequence
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -30,6 +31,30 @@ def with_action(states: np.ndarray, ks: np.ndarray, n_actions: int) -> np.ndarra
     onehot = np.zeros((len(ks), n_actions), np.float32)
     onehot[np.arange(len(ks)), ks] = 1.0
     return np.concatenate([np.asarray(states, np.float32), onehot], axis=1)
+
+
+@dataclass(frozen=True)
+class PamdpTransition:
+    """One step of every live environment: ``(s, k, θ) → r, s'``, with ``θ`` flat in ``[-1, 1]``
+    and ``r`` after the reward scale. Where an episode ended, ``next_states`` holds the next
+    episode's first state (the ``VecEnv`` reset it) and ``infos`` its ``terminal_observation``.
+    """
+
+    states: np.ndarray
+    ks: np.ndarray
+    params: np.ndarray
+    next_states: np.ndarray
+    rewards: np.ndarray
+    dones: np.ndarray
+    infos: list[dict]
+
+    def final_states(self) -> np.ndarray:
+        """``next_states`` with each ended episode's terminal state in place of the reset."""
+        final = self.next_states.copy()
+        for i, done in enumerate(self.dones):
+            if done and "terminal_observation" in self.infos[i]:
+                final[i] = self.infos[i]["terminal_observation"]
+        return final
 
 
 class LivePamdp:
@@ -57,6 +82,8 @@ class LivePamdp:
         self.episode_starts = np.ones(self.num_envs, dtype=bool)
         #: Increases with every reset and step; views use it to know their cache is stale.
         self.version = 0
+        #: Called with every step's :class:`PamdpTransition`, whichever view took it.
+        self.listeners: list[Callable[[PamdpTransition], None]] = []
 
     def reset(self) -> np.ndarray:
         self.state = np.asarray(self.venv.reset())
@@ -81,12 +108,20 @@ class LivePamdp:
         ]
         if self._one_of is not None:
             actions = [one_of_action(self._one_of, action) for action in actions]
+        states = self.state
         obs, rewards, dones, infos = self.venv.step(actions)
         if self.reward_scale != 1.0:
             rewards = rewards * self.reward_scale
         self.state = np.asarray(obs)
         self.episode_starts = np.asarray(dones, dtype=bool)
         self.version += 1
+        if self.listeners:
+            transition = PamdpTransition(
+                states, np.asarray(ks), np.asarray(normalized_params), self.state,
+                np.asarray(rewards), self.episode_starts, infos,
+            )
+            for listener in self.listeners:
+                listener(transition)
         return self.state, rewards, dones, infos
 
 
@@ -120,6 +155,11 @@ class PamdpToMdpView(VecEnv):
         return self._observe(self.live.state)
 
     def _observe(self, state: np.ndarray) -> np.ndarray:
+        raise NotImplementedError
+
+    def experience(self, step: PamdpTransition) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """``(obs, actions, next_obs)`` of a PAMDP step as this view's agent would have seen it,
+        had it taken the step itself; ``next_obs`` is terminal where an episode ended."""
         raise NotImplementedError
 
     def _ask_partner(self, obs: np.ndarray) -> np.ndarray:
@@ -180,6 +220,9 @@ class DiscreteView(PamdpToMdpView):
     def _observe(self, state: np.ndarray) -> np.ndarray:
         return state
 
+    def experience(self, step: PamdpTransition) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        return step.states, step.ks, step.final_states()
+
     def step_wait(self) -> VecEnvStepReturn:
         ks = np.asarray(self._actions).reshape(self.num_envs).astype(np.int64)
         partner_obs = self._parameter_view.observe_with(self.live.state, ks)
@@ -232,6 +275,13 @@ class ParameterView(PamdpToMdpView):
 
     def _observe(self, state: np.ndarray) -> np.ndarray:
         return self.observe_with(state, self._pending_actions())
+
+    def experience(self, step: PamdpTransition) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """As :meth:`PamdpToMdpView.experience`; the next observation's ``k`` is the discrete
+        partner's choice in the next (or terminal) state, as in :meth:`step_wait`."""
+        final = step.final_states()
+        return (self.observe_with(step.states, step.ks), step.params,
+                self.observe_with(final, self._choose(final)))
 
     def step_wait(self) -> VecEnvStepReturn:
         ks = self._pending_actions()
