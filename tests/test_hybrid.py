@@ -13,7 +13,7 @@ import pytest
 from stable_baselines3 import DQN, SAC
 
 import pamdp
-from helpers import BANDIT, FAST
+from helpers import BANDIT, FAST, pamdp_cli
 from pamdp.envs.bandit import ContextualBanditEnv
 
 OPTIMUM = ContextualBanditEnv.optimal_return
@@ -204,6 +204,23 @@ def test_shared_experience_is_saved_and_needs_a_replay_buffer(tmp_path):
     plain = pamdp.HybridPolicy(BANDIT, FAST["ppo"], FAST["td3"], seed=0)
     plain.learn(64)
     assert plain.models["continuous"].replay_buffer.size() < 64 and not plain.live.listeners
+
+
+@pytest.mark.slow
+def test_pamdp_train_takes_share_experience_and_refuses_a_bad_value(tmp_path):
+    tiny = ["env=bandit", "discrete=dqn", "continuous=sac", "total_timesteps=200",
+            "eval_freq=100", "n_eval_episodes=5", "torch_threads=1"]
+    run = tmp_path / "run"
+    result = pamdp_cli("train", *tiny, "share_experience=true", f"hydra.run.dir={run}",
+                       cwd=tmp_path)
+    assert result.returncode == 0, result.stderr
+    assert pamdp.HybridPolicy.load(run / "final_model.zip").share_experience
+    assert "share_experience: true" in (run / "config.yaml").read_text()
+    result = pamdp_cli("train", *tiny, "share_experience=sometimes",
+                       f"hydra.run.dir={tmp_path / 'bad'}", cwd=tmp_path)
+    assert result.returncode != 0, result.stderr
+    assert "'sometimes' is not a valid bool" in result.stderr
+    assert "share_experience" in result.stderr
 
 
 # --- schedules progress over the whole run ------------------------------------------------------

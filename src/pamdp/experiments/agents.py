@@ -70,7 +70,8 @@ def make_hybrid(ctx: AgentContext) -> Agent:
         turn_steps = tuple(turn_steps)
     coordination = {
         key: OmegaConf.to_container(cfg[key]) if OmegaConf.is_config(cfg[key]) else cfg[key]
-        for key in ("partner_exploration", "partner_epsilon", "reward_scale", "normalize")
+        for key in ("partner_exploration", "partner_epsilon", "reward_scale", "normalize",
+                    "share_experience")
         if cfg[key] is not None
     }
     return HybridPolicy(

@@ -52,6 +52,9 @@ reward_scale: null
 # mapping of VecNormalize's norm_obs, norm_reward, clip_obs, clip_reward, epsilon, e.g.
 # normalize='{norm_reward: false, clip_obs: 5}'. null: the preset's, else false.
 normalize: null
+# Whether each off-policy agent (DQN, SAC, TD3, ...) also stores its partner's turns in its
+# replay buffer, so that it learns from every step of the run. null: the preset's, else false.
+share_experience: null
 # Environment copies stepped together (each agent then takes one gradient step or rollout
 # step per n_envs PAMDP steps). null: the preset's, else 1.
 n_envs: null
