@@ -89,3 +89,11 @@ def test_find_cycle_finds_one() -> None:
 
 def test_src_pamdp_has_no_import_cycle() -> None:
     assert find_cycle(import_graph()) is None
+
+
+def test_every_public_name_is_listed_and_resolves() -> None:
+    # the lazily loaded names (HybridPolicy, the views) too, so tab completion shows them
+    listed = dir(pamdp)
+    for name in pamdp.__all__:
+        assert name in listed, name
+        assert getattr(pamdp, name) is not None

@@ -68,4 +68,9 @@ def __getattr__(name: str) -> Any:
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
+def __dir__() -> list[str]:
+    # so that tab completion and help() show the lazily loaded names too (PEP 562)
+    return sorted(set(globals()) | set(_LAZY))
+
+
 register_envs()
