@@ -7,9 +7,12 @@ default:
     partner_epsilon: 0.1
     turn_steps: [512, 1024]
 # dqn-sac: hand-set (DQN's ε stays at 0.1, so it keeps trying every action before the last gap;
-# both learning rates anneal over the second half), docs/platform-last-gap.md.
+# both learning rates anneal over the second half; shared replay, SAC updates every 2nd step),
+# docs/platform-last-gap.md.
 dqn-sac:
-  total_timesteps: 45000
+  total_timesteps: 60000
+  hybrid:
+    share_experience: true
   discrete:
     learning_rate: anneal_1e-3_0.5
     buffer_size: 50000
@@ -25,6 +28,7 @@ dqn-sac:
   continuous:
     learning_rate: anneal_3e-4_0.5
     ent_coef: auto_0.05
+    train_freq: 2
     policy_kwargs:
       net_arch: [64, 64]
 # Blocks that have not met a floor on fresh seeds (preset=experimental).
