@@ -12,8 +12,8 @@ def test_readme_example_runs(tmp_path, monkeypatch):
     blocks = re.findall(r"```python\n(.*?)```", README.read_text(), flags=re.S)
     assert blocks, "the README has no Python example"
     example = blocks[0]
-    assert "total_timesteps=45_000" in example and "n_episodes=100" in example
-    example = example.replace("total_timesteps=45_000", "total_timesteps=300")
+    assert "total_timesteps=60_000" in example and "n_episodes=100" in example
+    example = example.replace("total_timesteps=60_000", "total_timesteps=300")
     example = example.replace("n_episodes=100", "n_episodes=2")
     monkeypatch.chdir(tmp_path)
     namespace: dict = {}
