@@ -6,9 +6,8 @@ default:
     partner_exploration: discrete
     partner_epsilon: 0.1
     turn_steps: [512, 1024]
-# dqn-sac: hand-set (DQN's ε stays at 0.1, so it keeps trying every action before the last gap;
-# both learning rates anneal over the second half; shared replay, SAC updates every 2nd step),
-# docs/platform-last-gap.md.
+# dqn-sac: hand-set (DQN's ε kept at 0.1, learning rates annealed, shared replay, SAC updating
+# every second step), docs/platform-last-gap.md.
 dqn-sac:
   total_timesteps: 60000
   hybrid:
