@@ -18,25 +18,16 @@ from typing import Any
 
 import numpy as np
 
+from pamdp.wrappers.goal_features import GOAL_PARAMETER_BIAS, GOAL_PARAMETER_WEIGHTS
+
 #: baseline -> block (``"default"`` or an environment id) -> keyword arguments.
 Table = dict[str, dict[str, dict[str, Any]]]
 
 # --- the frozen initial-parameter priors, in scaled units -----------------------------------
 #: Platform: W = 0, b = the native (3, 10, 400) mapped from [0, (30, 720, 430)] to [-1, 1].
 PLATFORM_PARAMETER_BIAS = (3.0 / 15.0 - 1.0, 10.0 / 360.0 - 1.0, 400.0 / 215.0 - 1.0)
-_SHOOT = (14.02 / 2 - 1.0) / (14.02 / 2)  # ±6.01 of ±7.01: 0.857346647646...
-
-
-def _goal_parameter_weights() -> tuple[tuple[float, ...], ...]:
-    """Goal's 4×17 prior: Masson's hand-coded kick-to rule in scaled units."""
-    w = np.zeros((4, 17))
-    w[0, 10], w[0, 14] = 0.5, 0.0625  # kick-to x ← ball x, keeper→ball dx
-    w[1, 11], w[1, 15] = 5.0 / 6.0, 1.0 / 9.0  # kick-to y ← ball y, dy (no effect, see Goal-v0)
-    return tuple(tuple(float(v) for v in row) for row in w)
-
-
-GOAL_PARAMETER_WEIGHTS = _goal_parameter_weights()
-GOAL_PARAMETER_BIAS = (-0.375, 0.0, _SHOOT, -_SHOOT)
+# Goal's (Masson's hand-coded kick-to rule) lives beside Goal's features, which it reads:
+# pamdp.wrappers.goal_features.GOAL_PARAMETER_WEIGHTS and GOAL_PARAMETER_BIAS.
 
 #: Q-PAMDP's initial W in native units (Masson's code, as run by cycraig/MP-DQN), per action.
 QPAMDP_PLATFORM_WEIGHTS = tuple(((b,) + (0.0,) * 9,) for b in (3.0, 10.0, 400.0))

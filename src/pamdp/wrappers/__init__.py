@@ -1,5 +1,5 @@
 """Gymnasium wrappers for PAMDPs: the decomposed MDP (:class:`PamdpToMdp`), space adapters,
-Goal's keeper features and Moving's and Sliding's agent frame.
+parameters centred on a prior, Goal's keeper features and Moving's and Sliding's agent frame.
 
 The two agent views that used to live here are SB3 ``VecEnv``\\ s and belong to the hybrid
 agent: :mod:`pamdp.hybrid.views`. Their old names here still work and load that module.
@@ -13,12 +13,14 @@ from typing import Any
 from pamdp.wrappers.adapters import OneOfParameters, SharedParameters, as_pamdp_env
 from pamdp.wrappers.decomposed import PamdpToMdp
 from pamdp.wrappers.goal_features import GoalObservationWrapper
+from pamdp.wrappers.parameter_prior import ParameterPrior
 from pamdp.wrappers.target_frame import TargetFrameObservation
 
 __all__ = [
     "GoalObservationWrapper",
     "OneOfParameters",
     "PamdpToMdp",
+    "ParameterPrior",
     "SharedParameters",
     "TargetFrameObservation",
     "as_pamdp_env",

@@ -11,9 +11,27 @@ from gymnasium import spaces
 from gymnasium.wrappers import RescaleObservation
 
 from pamdp.envs.goal import GOAL_WIDTH, HALF_GOAL_WIDTH, HIGH, LOW, PITCH_LENGTH
+from pamdp.wrappers.parameter_prior import ParameterPrior
 
 _GOAL_LOW = LOW.astype(np.float32)
 _GOAL_HIGH = HIGH.astype(np.float32)
+
+
+def _goal_parameter_weights() -> tuple[tuple[float, ...], ...]:
+    w = np.zeros((4, 17))
+    w[0, 10], w[0, 14] = 0.5, 0.0625  # kick-to x <- ball x, keeper->ball dx
+    w[1, 11], w[1, 15] = 5.0 / 6.0, 1.0 / 9.0  # kick-to y <- ball y, dy (no effect, see Goal-v0)
+    return tuple(tuple(float(v) for v in row) for row in w)
+
+
+_SHOOT = (GOAL_WIDTH / 2 - 1.0) / (GOAL_WIDTH / 2)  # ±6.01 of ±7.01: 0.857346647646...
+
+#: The published Goal agents' frozen parameter prior ``W·s + b`` (cycraig/MP-DQN's
+#: ``initialise-params``), from the 17 scaled features ``s`` of :func:`scaled_goal_features` to
+#: the 4 parameters (kick-to x, y; shoot-left y; shoot-right y) in ``[-1, 1]``: Masson's
+#: hand-written rule "kick the ball 2.5 ahead of itself, shoot 1 inside a post" in scaled units.
+GOAL_PARAMETER_WEIGHTS = _goal_parameter_weights()
+GOAL_PARAMETER_BIAS = (-0.375, 0.0, _SHOOT, -_SHOOT)
 
 
 class GoalObservationWrapper(gym.ObservationWrapper):
@@ -109,3 +127,31 @@ def scaled_goal_features(env: gym.Env) -> gym.Env:
         Box(-1.0, 1.0, (17,), float32)
     """
     return RescaleObservation(GoalObservationWrapper(env), np.float32(-1), np.float32(1))
+
+
+def goal_parameter_prior(observation: Any) -> np.ndarray:
+    """The published Goal agents' parameter prior (:data:`GOAL_PARAMETER_WEIGHTS`,
+    :data:`GOAL_PARAMETER_BIAS`) of one observation of :func:`scaled_goal_features`, as the 4
+    parameters in ``[-1, 1]``."""
+    features = np.asarray(observation, np.float64).reshape(-1)
+    return np.asarray(GOAL_PARAMETER_WEIGHTS) @ features + np.asarray(GOAL_PARAMETER_BIAS)
+
+
+def scaled_goal_features_with_prior(env: gym.Env) -> gym.Env:
+    """:func:`scaled_goal_features` with parameters centred on the published agents' prior
+    (:class:`pamdp.wrappers.parameter_prior.ParameterPrior` with
+    :func:`goal_parameter_prior`): what P-DQN and MP-DQN start from on Goal, given to agents
+    whose networks have no pass-through layer. Use it as a preset's ``env_wrapper``.
+
+    Example::
+
+        >>> import gymnasium as gym, numpy as np
+        >>> import pamdp
+        >>> from pamdp.wrappers.goal_features import scaled_goal_features_with_prior
+        >>> env = scaled_goal_features_with_prior(gym.make("Goal-v0"))
+        >>> obs, info = env.reset(seed=0)
+        >>> centre = (np.array([20.0, 0.0]), np.array([0.0]), np.array([0.0]))
+        >>> env.action((1, centre))[1][1]  # shoot-left at the centre: 1 inside the post
+        array([6.01], dtype=float32)
+    """
+    return ParameterPrior(scaled_goal_features(env), goal_parameter_prior)
