@@ -137,3 +137,30 @@ def test_the_environment_is_wrapped_as_the_run_was() -> None:
     assert env.render().ndim == 3
     cfg.env.wrapper = None
     assert enjoy.make_env(cfg, None).reset(seed=0)[0].shape == (14,)
+
+
+@pytest.mark.slow
+def test_goal_starts_splits_the_held_out_episodes_by_where_they_start(tmp_path: Path) -> None:
+    """benchmarks/goal_starts.py plays the same held-out episodes as held_out.py: its P(goal)
+    is held_out.py's, and every band of y0 gets episodes."""
+    import json
+    import subprocess
+    import sys
+
+    run = trained_run(tmp_path, "env=goal", "total_timesteps=300")
+    root = Path(__file__).resolve().parents[1] / "benchmarks"
+    options = ["--episodes", "60", "--first-seed", "5"]
+    starts = subprocess.run(
+        [sys.executable, str(root / "goal_starts.py"), str(run), *options],
+        capture_output=True, text=True, timeout=300, check=True,
+    ).stdout.splitlines()
+    subprocess.run(
+        [sys.executable, str(root / "held_out.py"), str(run), *options,
+         "--json", str(tmp_path / "held.json")],
+        capture_output=True, text=True, timeout=300, check=True,
+    )
+    held = json.loads((tmp_path / "held.json").read_text())["runs"][0]["final_model_held_out"]
+    cells = [cell.strip() for cell in starts[2].strip("|").split("|")]
+    assert cells[0] == str(run)
+    assert float(cells[1]) == pytest.approx(held["success_rate"], abs=5e-4)
+    assert len(cells) == 8 and "—" not in cells  # six bands of y0, each with episodes
