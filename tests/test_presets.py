@@ -26,6 +26,7 @@ from pamdp.presets import (
     read_preset_file,
     sb3_arguments,
 )
+from pamdp.wrappers.parameter_prior import ParameterPrior
 
 PACKAGED = sorted(preset_directory().glob("*.yaml"))
 #: The environment a packaged file's blocks are built on: its own, or for the generic file one
@@ -164,6 +165,26 @@ def test_the_goal_presets_learn_as_the_published_agents(pair):
     np.testing.assert_allclose(obs, 2 * (raw - low) / (high - low) - 1, atol=1e-6)
     assert env.observation_space == gym.spaces.Box(-1, 1, (17,), np.float32)
     assert preset.policy_kwargs()["reward_scale"] == 0.02
+
+
+def test_goals_default_pair_acts_from_the_published_parameter_prior():
+    """The dqn-sac block's parameters are centred on the prior of P-DQN and MP-DQN; the
+    experimental blocks act in the parameters as they are."""
+    centre = (np.array([20.0, 0.0]), np.array([0.0]), np.array([0.0]))
+
+    def prior_of(env: gym.Env) -> ParameterPrior | None:
+        while isinstance(env, gym.Wrapper):
+            if isinstance(env, ParameterPrior):
+                return env
+            env = env.env
+        return None
+
+    prior = prior_of(load_preset("Goal-v0", "dqn-sac").make_env())
+    assert prior is not None
+    prior.reset(seed=0)
+    assert prior.action((1, centre))[1][1][0] == pytest.approx(6.01, abs=1e-4)
+    assert prior.action((2, centre))[1][2][0] == pytest.approx(-6.01, abs=1e-4)
+    assert prior_of(load_preset("Goal-v0", "ppo-sac", "experimental").make_env()) is None
 
 
 def test_a_preset_file_may_still_say_cycle_steps(tmp_path):

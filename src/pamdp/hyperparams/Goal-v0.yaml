@@ -12,9 +12,11 @@ default:
     turn_steps: [512, 1024]
     reward_scale: 0.02
 # dqn-sac: the best trial of the pamdp tune study docs/tune/goal-dqn-sac/, with both learning rates
-# annealed over the second half of 120,000 steps and shared replay (hand-set).
+# annealed over the second half of 120,000 steps, shared replay and the published agents'
+# parameter prior (hand-set).
 dqn-sac:
   total_timesteps: 120000
+  env_wrapper: pamdp.wrappers.goal_features:scaled_goal_features_with_prior
   hybrid:
     share_experience: true
     turn_steps: [2048, 2048]
