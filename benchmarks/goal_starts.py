@@ -2,9 +2,9 @@
 
 Goal-v0 starts every episode with the player at ``(0, y0)``, ``y0`` uniform in ``[-15, 15]``,
 and the ball at its feet. This script plays each run's final model greedily on held-out
-episodes (reset seeds from ``--first-seed``, as ``benchmarks/held_out.py`` does) and prints, per
-band of ``y0``, the episodes, P(goal), and how often the first action is a shot (a shot from the
-start line is always caught):
+episodes (reset seeds from ``--first-seed``, as ``benchmarks/held_out.py`` does) and prints its
+P(goal) over all of them and, per band of ``y0``, P(goal) and how often the first action is a
+shot (a shot from the start line is always caught):
 
     python benchmarks/goal_starts.py multirun/race-goal/Goal-v0/hybrid/seed31*
 """

@@ -98,14 +98,23 @@ def test_goal_prior_is_the_hand_written_rule_in_native_units() -> None:
         assert env.action((2, centre))[1][2][0] == pytest.approx(-6.01, abs=1e-4)
 
 
-def test_goal_prior_is_the_baselines_pass_through_layer() -> None:
-    from pamdp.baselines import GOAL_PARAMETER_BIAS, GOAL_PARAMETER_WEIGHTS
+@pytest.mark.parametrize("algo", ["pdqn", "mpdqn"])
+def test_goal_prior_is_what_the_baselines_pass_through_layer_adds(algo: str) -> None:
+    import torch
 
-    obs, _ = scaled_goal_features(gym.make("Goal-v0")).reset(seed=4)
-    np.testing.assert_allclose(
-        goal_parameter_prior(obs),
-        np.asarray(GOAL_PARAMETER_WEIGHTS) @ obs + np.asarray(GOAL_PARAMETER_BIAS),
+    from pamdp.baselines import published_hyperparameters
+    from pamdp.baselines.common import passthrough_layer
+
+    published = published_hyperparameters(algo, "Goal-v0")
+    layer = passthrough_layer(
+        17, 4, published["initial_parameter_weights"], published["initial_parameter_bias"]
     )
+    env = scaled_goal_features(gym.make("Goal-v0"))
+    for seed in range(3):
+        obs, _ = env.reset(seed=seed)
+        with torch.no_grad():
+            added = layer(torch.as_tensor(obs)).numpy()
+        np.testing.assert_allclose(goal_parameter_prior(obs), added, atol=1e-5)
 
 
 def test_step_before_reset_is_refused() -> None:
@@ -131,7 +140,9 @@ def test_non_finite_parameters_are_refused(source: str) -> None:
 
 def test_an_action_without_parameters_ignores_the_prior() -> None:
     env = _bandit(lambda obs: np.array([np.nan, np.nan]))
-    env.step((2, (np.array([np.nan]), np.array([np.nan]), np.zeros(0))))
+    action = (2, (np.array([np.nan]), np.array([np.nan]), np.zeros(0)))
+    assert env.action(action)[0] == 2
+    env.step(action)  # neither the prior's nor the agent's NaNs belong to action 2
 
 
 def test_other_action_spaces_are_refused() -> None:

@@ -32,6 +32,9 @@ _SHOOT = (GOAL_WIDTH / 2 - 1.0) / (GOAL_WIDTH / 2)  # ±6.01 of ±7.01: 0.857346
 #: hand-written rule "kick the ball 2.5 ahead of itself, shoot 1 inside a post" in scaled units.
 GOAL_PARAMETER_WEIGHTS = _goal_parameter_weights()
 GOAL_PARAMETER_BIAS = (-0.375, 0.0, _SHOOT, -_SHOOT)
+# The same as arrays, built once: goal_parameter_prior runs on every step.
+_PRIOR_WEIGHTS = np.asarray(GOAL_PARAMETER_WEIGHTS)
+_PRIOR_BIAS = np.asarray(GOAL_PARAMETER_BIAS)
 
 
 class GoalObservationWrapper(gym.ObservationWrapper):
@@ -134,7 +137,7 @@ def goal_parameter_prior(observation: Any) -> np.ndarray:
     :data:`GOAL_PARAMETER_BIAS`) of one observation of :func:`scaled_goal_features`, as the 4
     parameters in ``[-1, 1]``."""
     features = np.asarray(observation, np.float64).reshape(-1)
-    return np.asarray(GOAL_PARAMETER_WEIGHTS) @ features + np.asarray(GOAL_PARAMETER_BIAS)
+    return _PRIOR_WEIGHTS @ features + _PRIOR_BIAS
 
 
 def scaled_goal_features_with_prior(env: gym.Env) -> gym.Env:
