@@ -26,7 +26,7 @@ ENV_IDS = (
 )
 #: The environments that truncate at a time limit; the ports of the original domains end
 #: (terminate) on their time-out step, as the originals did.
-TRUNCATING = ("Navigation-v0", "LastGap-v0")
+TRUNCATING = ("Navigation-v0",)
 #: The info keys of each environment: (at reset, on every step).
 INFO_KEYS = {
     "Platform-v0": ({"frames"}, {"frames", "is_success"}),

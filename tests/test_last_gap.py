@@ -1,4 +1,4 @@
-"""LastGap-v0: the near-miss policy falls into the last gap, a run-up clears it."""
+"""LastGap-v0: jumping at once is a near miss, walking to the edge and jumping far is the goal."""
 
 from __future__ import annotations
 
@@ -9,67 +9,72 @@ import numpy as np
 import pytest
 
 import pamdp  # noqa: F401  (registers the environments)
-from pamdp.envs.last_gap import LENGTH, PLATFORMS, LastGapEnv
+from pamdp.envs.last_gap import CLEARING_JUMP, LastGapEnv
+
+WALK, JUMP = 0, 1
 
 
-def walk(d: float) -> tuple:
-    return 0, (np.array([d], np.float32), np.zeros(1, np.float32))
+def act(k: int, value: float) -> tuple:
+    params = [np.zeros(1, np.float32), np.zeros(1, np.float32)]
+    params[k] = np.array([value], np.float32)
+    return k, tuple(params)
 
 
-def jump(d: float) -> tuple:
-    return 1, (np.zeros(1, np.float32), np.array([d], np.float32))
-
-
-def play(env: LastGapEnv, policy) -> tuple[float, dict, int]:
-    total, steps = 0.0, 0
-    while True:
-        _, reward, terminated, truncated, info = env.step(policy(env))
-        total, steps = total + reward, steps + 1
-        if terminated or truncated:
-            return total, info, steps
-
-
-def always_jump(env: LastGapEnv) -> tuple:
-    return jump(env.max_jump)
-
-
-def run_up(env: LastGapEnv) -> tuple:
-    """Jump, except on the third platform: walk to its last 0.05 first."""
-    platform = env._platform(env._x)
-    edge = PLATFORMS[platform][1] - env._x
-    return walk(edge - 0.05) if platform == 2 and edge > 0.1 else jump(env.max_jump)
+def episode(env: LastGapEnv, seed: int, *actions: tuple) -> tuple[float, list[tuple]]:
+    """The return and the ``(terminated, truncated, info)`` of every step of ``actions``."""
+    env.reset(seed=seed)
+    total, ends = 0.0, []
+    for action in actions:
+        _, reward, terminated, truncated, info = env.step(action)
+        total += reward
+        ends.append((terminated, truncated, info))
+    return total, ends
 
 
 @pytest.mark.parametrize("seed", range(5))
-def test_jumping_at_once_falls_into_the_last_gap_and_a_run_up_clears_it(seed: int) -> None:
+def test_the_near_miss_pays_less_than_walking_to_the_edge_and_jumping_far(seed: int) -> None:
     env = LastGapEnv()
-    start = env.reset(seed=seed)[0][0] * LENGTH
-    near_miss, info, steps = play(env, always_jump)
-    assert info == {"is_success": False, "fell": True} and steps == 3
-    assert near_miss == pytest.approx(3 * env.max_jump / LENGTH)  # 0.75: three jumps, then down
-    env.reset(seed=seed)
-    total, info, steps = play(env, run_up)
-    assert info == {"is_success": True, "fell": False} and steps == 4
-    assert total == pytest.approx(1 - start / LENGTH) and total >= 0.9 > near_miss
+    near_miss, ends = episode(env, seed, act(JUMP, 1.0))
+    assert near_miss == pytest.approx(0.9)
+    assert ends == [(True, False, {"is_success": False, "fell": True})]
+    goal, ends = episode(env, seed, act(WALK, 0.0), act(JUMP, CLEARING_JUMP))
+    assert goal == pytest.approx(1.0) and goal > near_miss
+    assert ends[0] == (False, False, {"is_success": False, "fell": False})
+    assert ends[1] == (True, False, {"is_success": True, "fell": False})
 
 
-def test_walking_off_a_platform_falls_and_walking_nowhere_times_out() -> None:
+@pytest.mark.parametrize("d", [0.0, 0.5, 0.79])
+def test_a_short_jump_from_the_edge_falls_and_pays_less_than_the_near_miss(d: float) -> None:
     env = LastGapEnv()
-    env.reset(seed=0)
-    _, reward, terminated, _, info = env.step(walk(0.6))  # from x <= 0.3 past the end at 0.6
-    assert terminated and info["fell"] and reward > 0
-    env.reset(seed=0)
-    ends = [env.step(walk(0.0))[2:4] for _ in range(env.max_steps)]
-    assert ends[-1] == (False, True) and not any(t or u for t, u in ends[:-1])
-    with pytest.raises(gym.error.ResetNeeded):
-        env.step(walk(0.0))
+    total, ends = episode(env, 0, act(WALK, 1.0), act(JUMP, d))
+    assert total == pytest.approx(0.2)
+    assert ends[-1] == (True, False, {"is_success": False, "fell": True})
+    near_miss, _ = episode(env, 0, act(JUMP, d))
+    assert near_miss == pytest.approx(0.6 + 0.3 * d) and near_miss > total
 
 
-def test_the_observation_is_position_edge_and_next_gap() -> None:
+def test_the_walk_reaches_the_edge_whatever_its_speed_and_walks_off_it_from_there() -> None:
     env = LastGapEnv()
-    env.reset(seed=0)
-    env._x = 1.9
-    assert env._observation().tolist() == pytest.approx([1.9 / LENGTH, 0.3, 0.7])
+    for speed in (0.0, 0.4, 1.0):
+        env.reset(seed=3)
+        obs, reward, terminated, _, _ = env.step(act(WALK, speed))
+        assert obs.tolist() == [0.0] and reward == pytest.approx(0.2) and not terminated
+    _, ends = episode(env, 3, act(WALK, 0.5), act(WALK, 0.5))
+    assert ends[-1] == (True, False, {"is_success": False, "fell": True})
+
+
+def test_the_observation_is_the_distance_to_the_edge() -> None:
+    env = LastGapEnv()
+    starts = [env.reset(seed=seed)[0] for seed in range(50)]
+    assert all(s.shape == (1,) and s.dtype == np.float32 and 0.05 <= s[0] <= 0.3 for s in starts)
+    assert len({float(s[0]) for s in starts}) == 50
+    assert env.reset(seed=7)[0].tolist() == env.reset(seed=7)[0].tolist()
+
+
+def test_parameters_out_of_their_box_are_clipped() -> None:
+    env = LastGapEnv()
+    assert episode(env, 0, act(JUMP, 5.0))[0] == pytest.approx(0.9)
+    assert episode(env, 0, act(WALK, -1.0), act(JUMP, 2.0))[0] == pytest.approx(1.0)
 
 
 @pytest.mark.parametrize("bad", [math.nan, -math.inf])
@@ -77,18 +82,26 @@ def test_a_non_finite_chosen_parameter_is_refused(bad: float) -> None:
     env = LastGapEnv()
     env.reset(seed=0)
     with pytest.raises(ValueError, match=r"parameter of action 1 \(jump\) must be finite"):
-        env.step(jump(bad))
+        env.step(act(JUMP, bad))
+
+
+def test_the_episode_ends_by_its_second_step() -> None:
+    env = gym.make("LastGap-v0")
+    env.reset(seed=0)
+    env.step(act(WALK, 0.0))
+    assert env.step(act(JUMP, 0.9))[2]
+    with pytest.raises(gym.error.ResetNeeded):
+        env.step(act(JUMP, 0.9))
 
 
 @pytest.mark.parametrize("seed", range(20))
 def test_observations_stay_in_their_box(seed: int) -> None:
     env = LastGapEnv()
     obs, _ = env.reset(seed=seed)
-    sample = env.action_space.sample
     env.action_space.seed(seed)
     while True:
         assert env.observation_space.contains(obs), obs
-        obs, _, terminated, truncated, _ = env.step(sample())
+        obs, _, terminated, truncated, _ = env.step(env.action_space.sample())
         if terminated or truncated:
             assert env.observation_space.contains(obs), obs
             break

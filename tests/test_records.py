@@ -136,6 +136,20 @@ def test_learning_benchmark_writes_a_record(tmp_path):
 
 
 @pytest.mark.slow
+def test_last_gap_benchmark_writes_a_record_of_its_evaluations(tmp_path):
+    record = _run_benchmark("last_gap.py", [
+        "--pairs", "dqn-sac", "--seeds", "1", "--first-seed", "4", "--total-timesteps", "512",
+        "--eval-freq", "256", "--eval-episodes", "3"], tmp_path / "last_gap.json")
+    assert (record["method"], record["env"], record["budget"], record["seeds"]) == (
+        "hybrid-dqn-sac", "LastGap-v0", {"steps": 512}, [4])
+    (run,) = record["runs"]
+    assert 0.0 <= run["final_success"] <= run["best_success"] <= 1.0
+    assert 0.0 < run["final_return"] <= 1.0 and run["wall_seconds"] > 0
+    assert record["command"].startswith(
+        "python benchmarks/last_gap.py --pairs dqn-sac --seeds 1 --first-seed 4 ")
+
+
+@pytest.mark.slow
 def test_baselines_benchmark_writes_a_record(tmp_path):
     record = _run_benchmark("baselines.py", [
         "--algos", "pdqn", "--envs", "PamdpBandit-v0", "--seed-list", "1", "--timesteps", "200",
