@@ -419,6 +419,74 @@ def test_a_study_from_before_the_aggregate_resumes_as_the_mean(tmp_path: Path) -
     assert "objective: mean of the final mean_return" in report
 
 
+# --- studies around the preset block ------------------------------------------------------
+def test_a_study_around_the_preset_samples_only_its_params(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """With params, a trial trains the preset block with only the keys those parameters own
+    changed: values off the space's grid (n_steps 64, ent_coef 0) stay the block's."""
+    trained: list[dict] = []
+    train = objective.Objective._train
+
+    def spy(self: Any, trial: optuna.Trial, hyper: dict, *args: Any) -> Evaluation:
+        trained.append(hyper)
+        return train(self, trial, hyper, *args)
+
+    monkeypatch.setattr(objective.Objective, "_train", spy)
+    params = ["discrete.gamma", "hybrid.discrete_turn"]
+    study = T.tune(ENV, "ppo-ppo", n_trials=3, params=params, **FAST)
+    block = yaml.safe_load(FAST_PRESET)
+    expected = {
+        "hybrid": {**block["default"]["hybrid"], **block["ppo-ppo"]["hybrid"]},
+        "discrete": block["ppo-ppo"]["discrete"],
+        "continuous": block["ppo-ppo"]["continuous"],
+    }
+    assert trained[0] == expected  # trial 0 is still the block
+    assert study.user_attrs["settings"]["params"] == params
+    for trial, hyper in zip(study.trials[1:], trained[1:], strict=True):
+        assert set(trial.params) == set(params)
+        turn = trial.params["hybrid.discrete_turn"]
+        assert hyper["hybrid"] == {**expected["hybrid"], "turn_steps": [turn, 2 * turn]}
+        gamma = trial.params["discrete.gamma"]
+        assert hyper["discrete"] == {**expected["discrete"], "gamma": gamma}
+        assert hyper["continuous"] == expected["continuous"]
+        assert trial.user_attrs["hyperparams"] == hyper
+    T.write_report(study, tmp_path)
+    report = (tmp_path / "report.md").read_text()
+    assert "- searched: discrete.gamma, hybrid.discrete_turn only" in report
+    best = yaml.safe_load((tmp_path / "best.yaml").read_text())["ppo-ppo"]
+    assert best["discrete"]["n_steps"] == 64 and best["discrete"]["ent_coef"] == 0.0
+
+
+def test_a_parameter_owns_the_kwargs_it_changes(monkeypatch: pytest.MonkeyPatch) -> None:
+    from pamdp.experiments.tune.around import owned_keys, space_parameters
+
+    monkeypatch.setattr(preset, "env_preset_file", env_preset_file)  # the packaged presets
+    hyper, _ = preset.preset_hyperparams("Goal-v0", "dqn-sac")
+    fixed, _ = preset.space_params("dqn-sac", hyper)
+    assert owned_keys("dqn-sac", "discrete.train_freq", fixed) == {
+        ("discrete", ("train_freq",)), ("discrete", ("gradient_steps",))
+    }
+    assert owned_keys("dqn-sac", "discrete.subsample_steps", fixed) == {
+        ("discrete", ("gradient_steps",))
+    }
+    assert owned_keys("dqn-sac", "hybrid.continuous_share", fixed) == {("hybrid", ("turn_steps",))}
+    assert owned_keys("dqn-sac", "continuous.net_arch", fixed) == {
+        ("continuous", ("policy_kwargs", "net_arch"))
+    }
+    names = space_parameters("dqn-sac")
+    assert "discrete.gamma" in names and "continuous.ent_coef" in names
+    assert len(names) == len(set(names))
+
+
+def test_a_study_keeps_its_params_when_resumed(tmp_path: Path) -> None:
+    storage = tmp_path / "study.log"
+    T.tune(ENV, "ppo-ppo", n_trials=1, storage=storage, study_name="a", params=["discrete.gamma"],
+           **FAST)
+    with pytest.raises(ValueError, match=re.escape("params ['discrete.gamma'] -> []")):
+        T.tune(ENV, "ppo-ppo", n_trials=1, storage=storage, study_name="a", **FAST)
+
+
 # --- the preset block as trial 0 ----------------------------------------------------------
 def test_preset_values_map_onto_the_search_space(monkeypatch: pytest.MonkeyPatch) -> None:
     """Platform's ppo-ppo block (an experimental one, from a study) lies inside the space: its
@@ -611,6 +679,9 @@ def test_invalid_hyperparameters_are_pruned_and_nan_fails(monkeypatch: pytest.Mo
         ({"n_jobs": 2}, "n_jobs > 1 needs a storage"),
         ({"n_seeds": 0}, "n_seeds must be a positive integer"),
         ({"aggregate": "median"}, "Unknown aggregate 'median'"),
+        ({"params": ["discrete.gama"]}, "has no parameter 'discrete.gama'; it has hybrid."),
+        ({"params": [""]}, "params must name at least one parameter"),
+        ({"pair": "hppo", "params": ["algo.gamma"]}, "hppo is a baseline"),
     ],
 )
 def test_bad_input_is_a_clear_value_error(kwargs: dict, message: str) -> None:
@@ -626,6 +697,7 @@ def test_bad_input_is_a_clear_value_error(kwargs: dict, message: str) -> None:
         (["--pair", "foo-sac"], "Unknown algorithm 'foo'"),
         (["--pair", "ppo-sac", "--budget", "-5"], "budget must be a positive"),
         (["--pair", "ppo-sac", "--report-only"], "No study storage at"),
+        (["--pair", "ppo-sac", "--params", "discrete.gamma,x"], "has no parameter 'x'"),
     ],
 )
 def test_main_exits_2_with_one_line(

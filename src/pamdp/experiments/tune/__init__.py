@@ -26,6 +26,7 @@ One concern per module: :mod:`~pamdp.experiments.tune.spaces` (search spaces),
 :mod:`~pamdp.experiments.tune.settings` (study settings and their checks),
 :mod:`~pamdp.experiments.tune.storage` (storages, heartbeats, retries of dead workers' trials),
 :mod:`~pamdp.experiments.tune.preset` (the preset block as trial 0),
+:mod:`~pamdp.experiments.tune.around` (studies of a few parameters around the preset block),
 :mod:`~pamdp.experiments.tune.objective` (training and scoring a trial),
 :mod:`~pamdp.experiments.tune.workers` (sampler, pruner, worker processes, :func:`tune`),
 :mod:`~pamdp.experiments.tune.report` and :mod:`~pamdp.experiments.tune.cli`.

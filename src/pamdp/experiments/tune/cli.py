@@ -82,6 +82,14 @@ def _parser() -> argparse.ArgumentParser:
         help="objective of a trial from its seeds' final metric: the worst seed, the mean "
         "minus the standard deviation, or the mean (default: %(default)s)",
     )
+    add(
+        "--params",
+        type=lambda text: text.split(","),
+        default=[],
+        help="tune only these parameters of the space, comma-separated (e.g. "
+        "discrete.gamma,continuous.ent_coef); every other setting is the preset block's "
+        "(default: the whole space)",
+    )
     add("--eval-freq", type=int, help="steps between evaluations (default: budget / 10)")
     add(
         "--n-eval-episodes",
@@ -214,6 +222,7 @@ def main(argv: Sequence[str] | None = None) -> int:
                         device=args.device,
                         env_wrapper=env_wrapper,
                         reward_scale=reward_scale,
+                        params=args.params,
                     )
             except WorkerError as e:
                 print(f"pamdp tune: error: {e}", file=sys.stderr)

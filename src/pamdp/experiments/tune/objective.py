@@ -33,7 +33,8 @@ import optuna
 from pamdp.checks import one_line
 from pamdp.evaluation import Evaluation
 from pamdp.experiments.processes import worker_identity
-from pamdp.experiments.tune.preset import PRESET_ATTR
+from pamdp.experiments.tune.around import around_preset
+from pamdp.experiments.tune.preset import PRESET_ATTR, preset_hyperparams
 from pamdp.experiments.tune.settings import Settings
 from pamdp.experiments.tune.spaces import is_baseline, parse_pair, sample_hyperparams
 from pamdp.experiments.tune.storage import WORKER_ATTR, heartbeat
@@ -81,8 +82,10 @@ def _finite_or_none(value: float) -> float | None:
 class Objective:
     """Train the trial's pair with every seed; the :func:`aggregate` of their final metric.
 
-    The trial's kwargs are sampled from the search space, except for the trial that holds the
-    preset block (:mod:`pamdp.experiments.tune.preset`), which trains that block as it is.
+    The trial's kwargs are sampled from the search space (in a study with ``params``: the
+    preset block with those parameters sampled, :mod:`pamdp.experiments.tune.around`), except
+    for the trial that holds the preset block (:mod:`pamdp.experiments.tune.preset`), which
+    trains that block as it is.
     Per seed ``S`` the trial records ``seed_S.value``, ``seed_S.mean_return`` and
     ``seed_S.success_rate``; ``seed_values`` lists the values of the seeds that finished.
     """
@@ -108,7 +111,11 @@ class Objective:
 
     def _evaluate(self, trial: optuna.Trial) -> float:
         s = self.settings
-        hyper = sample_hyperparams(trial, s.pair)
+        if s.params:
+            block, _ = preset_hyperparams(s.env_id, s.pair)  # checked by make_settings
+            hyper = around_preset(trial, s.pair, block, s.params)
+        else:
+            hyper = sample_hyperparams(trial, s.pair)
         preset = trial.user_attrs.get(PRESET_ATTR)
         if preset is not None:
             hyper = copy.deepcopy(preset["hyperparams"])

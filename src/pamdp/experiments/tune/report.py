@@ -233,8 +233,13 @@ def write_report(study: optuna.Study, output_dir: str | os.PathLike) -> dict[str
             f"- objective: {aggregate} of the final {settings['metric']} over the seeds, "
             f"evaluated every {settings['eval_freq']} steps over "
             f"{settings['n_eval_episodes']} episodes",
-            "",
         ]
+        if settings.get("params"):
+            lines.append(
+                f"- searched: {', '.join(settings['params'])} only; every other setting is the "
+                "preset block's"
+            )
+        lines.append("")
     states = Counter(t.state.name for t in trials)
     lines += ["## Trials by state", "", "| state | trials |", "|---|---:|"]
     lines += [f"| {state} | {states[state]} |" for state in sorted(states)]

@@ -25,10 +25,11 @@ AGGREGATES = ("worst", "mean-std", "mean")
 #: Study settings that must not change when a study is resumed: they define the objective.
 STUDY_KEYS = (
     "env_id", "env_wrapper", "reward_scale", "pair", "budget", "n_seeds", "aggregate", "metric",
-    "eval_freq", "n_eval_episodes",
+    "eval_freq", "n_eval_episodes", "params",
 )
-#: What a study made before a setting existed used instead (its objective was the mean).
-LEGACY_STUDY_VALUES = {"aggregate": "mean"}
+#: What a study made before a setting existed used instead (its objective was the mean, and it
+#: sampled the whole space).
+LEGACY_STUDY_VALUES = {"aggregate": "mean", "params": []}
 
 
 @dataclass(frozen=True)
@@ -41,6 +42,9 @@ class Settings:
     #: what the study tunes: a pair (``"ppo-sac"``) or a baseline (``"hppo"``)
     pair: str
     budget: int
+    #: the only parameters the study samples, the rest being the preset block's
+    #: (:mod:`pamdp.experiments.tune.around`); empty: the whole space
+    params: list[str]
     n_trials: int
     n_seeds: int
     aggregate: str
@@ -174,12 +178,16 @@ def make_settings(env_id: str, pair: str, **kw: Any) -> Settings:
             "domain_features, reward_scale among its kwargs); tune it without env_wrapper and "
             "reward_scale."
         )
+    params = list(kw.get("params") or ())
+    if params:
+        params = _check_around(env_id, pair, params)
     return Settings(
         env_id=env_id,
         env_wrapper=wrapper,
         reward_scale=reward_scale,
         pair=pair,
         budget=int(kw["budget"]),
+        params=params,
         n_trials=int(kw["n_trials"]),
         n_seeds=int(kw["n_seeds"]),
         aggregate=aggregate,
@@ -201,3 +209,21 @@ def make_settings(env_id: str, pair: str, **kw: Any) -> Settings:
     )
 
 
+
+
+def _check_around(env_id: str, pair: str, params: list[str]) -> list[str]:
+    """``params`` of a study around the preset block, checked."""
+    from pamdp.experiments.tune.around import check_params
+    from pamdp.experiments.tune.preset import preset_hyperparams
+
+    if is_baseline(pair):
+        raise ValueError(
+            f"params tunes part of a pair's preset block; {pair} is a baseline, tune its "
+            "whole space instead."
+        )
+    if preset_hyperparams(env_id, pair) is None:
+        raise ValueError(
+            f"params tunes part of the preset block, and {env_id} has no preset file; tune the "
+            "whole space instead."
+        )
+    return check_params(pair, params)

@@ -254,6 +254,7 @@ def tune(
     device: str = "auto",
     env_wrapper: str | None = None,
     reward_scale: float = 1.0,
+    params: Sequence[str] = (),
 ) -> optuna.Study:
     """Tune the hyperparameters of the pair ``pair`` on ``env_id``.
 
@@ -293,6 +294,9 @@ def tune(
         abandoned (default ``3 · heartbeat_interval``).
     :param max_retry: how often an abandoned or interrupted trial is re-queued.
     :param device: torch device of the agents.
+    :param params: sample only these parameters of the space (``"discrete.gamma"``); every
+        other setting of a trial is the pair's preset block, as trial 0 trains it
+        (:mod:`pamdp.experiments.tune.around`). Empty: the whole space.
     :return: the study.
     :raises ValueError: for bad input (see :func:`parse_pair`, positive numbers, metric,
         pruner, storage, a resumed study with other settings).
@@ -321,6 +325,7 @@ def tune(
         grace_period=grace_period,
         max_retry=max_retry,
         device=device,
+        params=params,
     )
     study = open_study(settings, create=True)
     context = multiprocessing.get_context("spawn")
