@@ -68,6 +68,30 @@ def fast_preset(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> Path:
     return path
 
 
+def fast_block() -> dict[str, dict]:
+    """The kwargs of :data:`FAST_PRESET`'s ppo-ppo block, as a trial trains them."""
+    block = yaml.safe_load(FAST_PRESET)
+    return {
+        "hybrid": {**block["default"]["hybrid"], **block["ppo-ppo"]["hybrid"]},
+        "discrete": block["ppo-ppo"]["discrete"],
+        "continuous": block["ppo-ppo"]["continuous"],
+    }
+
+
+@pytest.fixture
+def trained(monkeypatch: pytest.MonkeyPatch) -> list[dict]:
+    """The kwargs of every seed that studies in the test train, in order."""
+    kwargs: list[dict] = []
+    train = objective.Objective._train
+
+    def spy(self: Any, trial: optuna.Trial, hyper: dict, *args: Any) -> Evaluation:
+        kwargs.append(hyper)
+        return train(self, trial, hyper, *args)
+
+    monkeypatch.setattr(objective.Objective, "_train", spy)
+    return kwargs
+
+
 def _journal(path: Path, name: str) -> optuna.Study:
     return optuna.load_study(study_name=name, storage=T.make_storage(path))
 
@@ -421,26 +445,13 @@ def test_a_study_from_before_the_aggregate_resumes_as_the_mean(tmp_path: Path) -
 
 # --- studies around the preset block ------------------------------------------------------
 def test_a_study_around_the_preset_samples_only_its_params(
-    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+    tmp_path: Path, trained: list[dict]
 ) -> None:
     """With params, a trial trains the preset block with only the keys those parameters own
     changed: values off the space's grid (n_steps 64, ent_coef 0) stay the block's."""
-    trained: list[dict] = []
-    train = objective.Objective._train
-
-    def spy(self: Any, trial: optuna.Trial, hyper: dict, *args: Any) -> Evaluation:
-        trained.append(hyper)
-        return train(self, trial, hyper, *args)
-
-    monkeypatch.setattr(objective.Objective, "_train", spy)
     params = ["discrete.gamma", "hybrid.discrete_turn"]
     study = T.tune(ENV, "ppo-ppo", n_trials=3, params=params, **FAST)
-    block = yaml.safe_load(FAST_PRESET)
-    expected = {
-        "hybrid": {**block["default"]["hybrid"], **block["ppo-ppo"]["hybrid"]},
-        "discrete": block["ppo-ppo"]["discrete"],
-        "continuous": block["ppo-ppo"]["continuous"],
-    }
+    expected = fast_block()
     assert trained[0] == expected  # trial 0 is still the block
     assert study.user_attrs["settings"]["params"] == params
     for trial, hyper in zip(study.trials[1:], trained[1:], strict=True):
@@ -517,24 +528,11 @@ def test_preset_values_map_onto_the_search_space(monkeypatch: pytest.MonkeyPatch
 
 
 def test_trial_0_trains_the_preset_block_and_the_report_compares_it(
-    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+    tmp_path: Path, trained: list[dict]
 ) -> None:
-    trained: list[dict] = []
-    train = objective.Objective._train
-
-    def spy(self: Any, trial: optuna.Trial, hyper: dict, *args: Any) -> Evaluation:
-        trained.append(hyper)
-        return train(self, trial, hyper, *args)
-
-    monkeypatch.setattr(objective.Objective, "_train", spy)
     study = T.tune(ENV, "ppo-ppo", n_trials=3, **FAST)
     first = study.trials[0]
-    block = yaml.safe_load(FAST_PRESET)
-    expected = {
-        "hybrid": {**block["default"]["hybrid"], **block["ppo-ppo"]["hybrid"]},
-        "discrete": block["ppo-ppo"]["discrete"],
-        "continuous": block["ppo-ppo"]["continuous"],
-    }
+    expected = fast_block()
     attr = first.user_attrs[PRESET_ATTR]
     assert attr["hyperparams"] == expected and trained[0] == expected
     assert first.user_attrs["hyperparams"] == expected
