@@ -67,8 +67,8 @@ def check_params(pair: str, params: Sequence[str]) -> list[str]:
     :raises ValueError: for an empty list or a name the space does not have, listing its names.
     """
     names = space_parameters(pair)
-    params = [str(p).strip() for p in params]
-    if not params or not all(params):
+    params = [name for name in (str(p).strip() for p in params) if name]
+    if not params:
         raise ValueError(f"params must name at least one parameter of {pair}'s space.")
     unknown = [p for p in params if p not in names]
     if unknown:
