@@ -226,16 +226,26 @@ def test_a_reward_scale_is_part_of_the_study_and_of_its_preset(tmp_path: Path) -
 def test_the_cli_learns_from_what_the_presets_learn_from(
     tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
-    assert cli._preset_defaults("Goal-v0", None, None) == (
+    # The pair's block: Goal's dqn-sac learns through the parameter prior, its experimental
+    # ppo-sac block from the default block's features; both from reward / 50.
+    assert cli._preset_defaults("Goal-v0", "dqn-sac", None, None) == (
+        "pamdp.wrappers.goal_features:scaled_goal_features_with_prior",
+        0.02,
+    )
+    assert cli._preset_defaults("Goal-v0", "ppo-sac", None, None) == (
         "pamdp.wrappers.goal_features:scaled_goal_features",
         0.02,
     )
-    assert cli._preset_defaults("Moving-v0", None, None) == (
+    assert cli._preset_defaults("Goal-v0", "a2c-td3", None, None) == (  # the default block
+        "pamdp.wrappers.goal_features:scaled_goal_features",
+        0.02,
+    )
+    assert cli._preset_defaults("Moving-v0", "ppo-sac", None, None) == (
         "pamdp.wrappers.target_frame:TargetFrameObservation",
         1.0,
     )
-    assert cli._preset_defaults("Platform-v0", None, None) == (None, 1.0)  # neither
-    assert cli._preset_defaults("Unknown-v9", None, None) == (None, 1.0)  # no preset file
+    assert cli._preset_defaults("Platform-v0", "dqn-sac", None, None) == (None, 1.0)  # neither
+    assert cli._preset_defaults("Unknown-v9", "ppo-sac", None, None) == (None, 1.0)  # generic
     preset = tmp_path / "preset.yaml"
     preset.write_text(
         "default:\n"

@@ -11,7 +11,6 @@ import sys
 import threading
 from collections.abc import Iterator, Mapping, Sequence
 from pathlib import Path
-from typing import Any
 
 import optuna
 from optuna.trial import TrialState
@@ -26,7 +25,7 @@ from pamdp.experiments.tune.workers import (
     setup_logging,
     tune,
 )
-from pamdp.presets import env_preset_file, read_preset_file
+from pamdp.presets import env_preset_file, load_preset
 
 _log = logging.getLogger("pamdp.tune")
 
@@ -51,15 +50,15 @@ def _parser() -> argparse.ArgumentParser:
         "--env-wrapper",
         default=None,
         help="module:Class of a wrapper for every environment, or 'none' (default: the "
-        "env_wrapper of the environment's preset default block, e.g. Goal's "
-        "pamdp.wrappers.goal_features:scaled_goal_features)",
+        "env_wrapper of the pair's preset block, e.g. Goal's dqn-sac: "
+        "pamdp.wrappers.goal_features:scaled_goal_features_with_prior)",
     )
     add(
         "--reward-scale",
         type=float,
         default=None,
         help="factor on the rewards the agents learn from (default: the reward_scale of the "
-        "environment's preset default block, else 1; Goal's: 0.02)",
+        "pair's preset block, else 1; Goal's: 0.02)",
     )
     add(
         "--total-timesteps",
@@ -183,7 +182,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             reward_scale = 1.0 if args.reward_scale is None else args.reward_scale
         else:
             env_wrapper, reward_scale = _preset_defaults(
-                args.env, args.env_wrapper, args.reward_scale
+                args.env, tuned, args.env_wrapper, args.reward_scale
             )
     except ValueError as e:
         print(f"pamdp tune: error: {' '.join(str(e).split())}", file=sys.stderr)
@@ -244,27 +243,34 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 
 def _preset_defaults(
-    env_id: str, env_wrapper: str | None, reward_scale: float | None
+    env_id: str, pair: str, env_wrapper: str | None, reward_scale: float | None
 ) -> tuple[str | None, float]:
-    """The wrapper and reward scale of a study: as given, else those of the ``default:`` block
-    of ``env_id``'s preset file (the generic one where it has none), so that a study learns
-    from what the presets learn from (Goal: the scaled 17 features, reward / 50).
+    """The wrapper and reward scale of a study: as given, else those of ``pair``'s preset block
+    on ``env_id`` (its ``experimental`` block where it has no tuned one; the ``default:``
+    block where it has neither; the generic file where the environment has none), so that a
+    study learns from what the preset learns from and trial 0 is the block as it ships (Goal:
+    the scaled 17 features, reward / 50, and for ``dqn-sac`` the parameter prior).
     ``env_wrapper="none"`` asks for no wrapper."""
-    default: dict[str, Any] = {}
+    block, where = None, ""
     if env_wrapper is None or reward_scale is None:
         path = env_preset_file(env_id)
         if path.exists():
-            default = read_preset_file(path).get("default", {})
+            block = load_preset(env_id, pair, "tuned", path=path)
+            if not block.tuned_pair:
+                experimental = load_preset(env_id, pair, "experimental", path=path)
+                block = experimental if experimental.tuned_pair else block
+            name = f"{pair} block" if block.tuned_pair else "default block"
+            where = f"from the {name} of {path.name}"
     if env_wrapper is None:
-        env_wrapper = default.get("env_wrapper")
+        env_wrapper = block.env_wrapper if block is not None else None
         if env_wrapper:
-            _log.info("env_wrapper %s (from the default block of %s)", env_wrapper, path.name)
+            _log.info("env_wrapper %s (%s)", env_wrapper, where)
     elif env_wrapper.lower() == "none":
         env_wrapper = None
     if reward_scale is None:
-        reward_scale = default.get("hybrid", {}).get("reward_scale", 1.0)
+        reward_scale = block.hybrid.get("reward_scale", 1.0) if block is not None else 1.0
         if reward_scale != 1.0:
-            _log.info("reward_scale %s (from the default block of %s)", reward_scale, path.name)
+            _log.info("reward_scale %s (%s)", reward_scale, where)
     return env_wrapper, float(reward_scale)
 
 
