@@ -500,6 +500,24 @@ def test_a_parameter_owns_the_kwargs_it_changes(monkeypatch: pytest.MonkeyPatch)
     assert len(names) == len(set(names))
 
 
+def test_a_nested_kwarg_is_set_beside_the_blocks_others() -> None:
+    """Tuning QR-DQN's network keeps the block's n_quantiles in the same policy_kwargs."""
+    from pamdp.experiments.tune.around import around_preset
+
+    block = {
+        "hybrid": {"share_experience": True},
+        "discrete": {"learning_rate": "anneal_1e-3_0.5",
+                     "policy_kwargs": {"net_arch": [32, 32], "n_quantiles": 7}},
+        "continuous": {"ent_coef": "auto_0.05"},
+    }
+    trial = optuna.trial.FixedTrial({"discrete.net_arch": "medium"})
+    hyper = around_preset(trial, "qrdqn-sac", block, ["discrete.net_arch"])
+    assert hyper["discrete"] == {"learning_rate": "anneal_1e-3_0.5",
+                                 "policy_kwargs": {"net_arch": [256, 256], "n_quantiles": 7}}
+    assert hyper["hybrid"] == block["hybrid"] and hyper["continuous"] == block["continuous"]
+    assert block["discrete"]["policy_kwargs"]["net_arch"] == [32, 32]  # not changed in place
+
+
 def test_a_study_keeps_its_params_when_resumed(tmp_path: Path) -> None:
     storage = tmp_path / "study.log"
     T.tune(ENV, "ppo-ppo", n_trials=1, storage=storage, study_name="a", params=["discrete.gamma"],
