@@ -19,9 +19,11 @@ from typing import Any
 
 from optuna.trial import BaseTrial
 
+from pamdp.experiments.tune.preset import space_params
 from pamdp.experiments.tune.spaces import sample_hyperparams
 
 _Path = tuple[str, ...]
+_MISSING = object()
 
 
 class _PartialTrial:
@@ -101,8 +103,6 @@ def around_preset(
 ) -> dict[str, dict[str, Any]]:
     """The kwargs of ``trial`` (``{"hybrid": ..., "discrete": ..., "continuous": ...}``):
     ``block`` with the keys that the parameters ``params`` own set to ``trial``'s values."""
-    from pamdp.experiments.tune.preset import space_params
-
     fixed, _ = space_params(pair, block)
     sampled = dict(_flat(sample_hyperparams(_PartialTrial(trial, params, fixed), pair)))
     hyper = {role: copy.deepcopy(dict(kwargs)) for role, kwargs in block.items()}
@@ -117,9 +117,6 @@ def around_preset(
             else:
                 node.pop(path[-1], None)
     return hyper
-
-
-_MISSING = object()
 
 
 def _flat(hyper: Mapping[str, Mapping[str, Any]]) -> Iterator[tuple[tuple[str, _Path], Any]]:
