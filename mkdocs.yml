@@ -70,6 +70,7 @@ nav:
       - "Study: Platform DQN-SAC": tune/platform-dqn-sac/report.md
       - "Study: Platform PPO-PPO": tune/platform-ppo-ppo/report.md
       - "Study: Goal DQN-SAC": tune/goal-dqn-sac/report.md
+      - "Study: Goal DQN-SAC around the block": tune/goal-dqn-sac-around/report.md
       - "Study: Goal PPO-SAC": tune/goal-ppo-sac/report.md
       - "Study: Goal QR-DQN-SAC": tune/goal-qrdqn-sac/report.md
   - Errors: errors.md
