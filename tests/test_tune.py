@@ -226,6 +226,7 @@ def test_a_reward_scale_is_part_of_the_study_and_of_its_preset(tmp_path: Path) -
 def test_the_cli_learns_from_what_the_presets_learn_from(
     tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
+    monkeypatch.setattr(preset, "env_preset_file", env_preset_file)  # the packaged presets
     # The pair's block: Goal's dqn-sac learns through the parameter prior, its experimental
     # ppo-sac block from the default block's features; both from reward / 50.
     assert cli._preset_defaults("Goal-v0", "dqn-sac", None, None) == (
@@ -246,13 +247,13 @@ def test_the_cli_learns_from_what_the_presets_learn_from(
     )
     assert cli._preset_defaults("Platform-v0", "dqn-sac", None, None) == (None, 1.0)  # neither
     assert cli._preset_defaults("Unknown-v9", "ppo-sac", None, None) == (None, 1.0)  # generic
-    preset = tmp_path / "preset.yaml"
-    preset.write_text(
+    preset_file = tmp_path / "preset.yaml"
+    preset_file.write_text(
         "default:\n"
         "  env_wrapper: gymnasium.wrappers:RecordEpisodeStatistics\n"
         "  hybrid: {reward_scale: 0.5}\n"
     )
-    monkeypatch.setattr(cli, "env_preset_file", lambda env_id: preset)
+    monkeypatch.setattr(preset, "env_preset_file", lambda env_id: preset_file)
     common = ["--env", ENV, "--pair", "ppo-ppo", "--n-trials", "1", "--total-timesteps", "300",
               "--eval-freq", "150", "--eval-episodes", "3", "--device", "cpu", "--quiet",
               "--seeds", "1"]

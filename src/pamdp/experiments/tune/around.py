@@ -14,12 +14,12 @@ a trial overwrites only those keys of the block.
 from __future__ import annotations
 
 import copy
-from collections.abc import Iterator, Mapping, Sequence
+from collections.abc import Mapping, Sequence
 from typing import Any
 
 from optuna.trial import BaseTrial
 
-from pamdp.experiments.tune.preset import space_params
+from pamdp.experiments.tune.preset import flatten_kwargs, space_params
 from pamdp.experiments.tune.spaces import sample_hyperparams
 
 _Path = tuple[str, ...]
@@ -90,7 +90,7 @@ def owned_keys(pair: str, name: str, fixed: Mapping[str, Any]) -> set[tuple[str,
     outcomes = []
     for value in values:
         trial = _PartialTrial(None, (), {**fixed, name: value})
-        outcomes.append(dict(_flat(sample_hyperparams(trial, pair))))  # type: ignore[arg-type]
+        outcomes.append(_flat(sample_hyperparams(trial, pair)))  # type: ignore[arg-type]
     keys = set().union(*outcomes)
     return {
         key for key in keys if any(o.get(key, _MISSING) != outcomes[0].get(key, _MISSING)
@@ -104,7 +104,7 @@ def around_preset(
     """The kwargs of ``trial`` (``{"hybrid": ..., "discrete": ..., "continuous": ...}``):
     ``block`` with the keys that the parameters ``params`` own set to ``trial``'s values."""
     fixed, _ = space_params(pair, block)
-    sampled = dict(_flat(sample_hyperparams(_PartialTrial(trial, params, fixed), pair)))
+    sampled = _flat(sample_hyperparams(_PartialTrial(trial, params, fixed), pair))
     hyper = {role: copy.deepcopy(dict(kwargs)) for role, kwargs in block.items()}
     for name in params:
         for key in owned_keys(pair, name, fixed):
@@ -119,16 +119,10 @@ def around_preset(
     return hyper
 
 
-def _flat(hyper: Mapping[str, Mapping[str, Any]]) -> Iterator[tuple[tuple[str, _Path], Any]]:
-    """``((role, key path), value)`` of every leaf of ``hyper``; a list is a leaf."""
-
-    def walk(node: Mapping[str, Any], path: _Path) -> Iterator[tuple[_Path, Any]]:
-        for key, value in node.items():
-            if isinstance(value, Mapping):
-                yield from walk(value, (*path, key))
-            else:
-                yield (*path, key), value
-
-    for role, kwargs in hyper.items():
-        for path, value in walk(kwargs, ()):
-            yield (role, path), value
+def _flat(hyper: Mapping[str, Mapping[str, Any]]) -> dict[tuple[str, _Path], Any]:
+    """Every leaf of ``hyper`` by ``(role, key path)``."""
+    return {
+        (role, path): value
+        for role, kwargs in hyper.items()
+        for path, value in flatten_kwargs(kwargs).items()
+    }

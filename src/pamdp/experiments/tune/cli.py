@@ -15,6 +15,7 @@ from pathlib import Path
 import optuna
 from optuna.trial import TrialState
 
+from pamdp.experiments.tune.preset import preset_block
 from pamdp.experiments.tune.report import write_report
 from pamdp.experiments.tune.settings import AGGREGATES, METRICS, PRUNERS
 from pamdp.experiments.tune.spaces import BASELINE_SAMPLERS, check_tuned, is_baseline
@@ -25,7 +26,6 @@ from pamdp.experiments.tune.workers import (
     setup_logging,
     tune,
 )
-from pamdp.presets import env_preset_file, load_preset
 
 _log = logging.getLogger("pamdp.tune")
 
@@ -253,14 +253,10 @@ def _preset_defaults(
     ``env_wrapper="none"`` asks for no wrapper."""
     block, where = None, ""
     if env_wrapper is None or reward_scale is None:
-        path = env_preset_file(env_id)
-        if path.exists():
-            block = load_preset(env_id, pair, "tuned", path=path)
-            if not block.tuned_pair:
-                experimental = load_preset(env_id, pair, "experimental", path=path)
-                block = experimental if experimental.tuned_pair else block
-            name = f"{pair} block" if block.tuned_pair else "default block"
-            where = f"from the {name} of {path.name}"
+        found = preset_block(env_id, pair)
+        if found is not None:
+            block, what = found
+            where = f"from the {what} of {block.source.name}"
     if env_wrapper is None:
         env_wrapper = block.env_wrapper if block is not None else None
         if env_wrapper:

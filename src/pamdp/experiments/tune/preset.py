@@ -33,7 +33,7 @@ from pamdp.experiments.tune.spaces import (
     parse_pair,
     sample_hybrid,
 )
-from pamdp.presets import env_preset_file, load_preset
+from pamdp.presets import Preset, env_preset_file, load_preset
 
 #: The user attr of the trial that trains the preset block: ``{"source", "hyperparams",
 #: "fixed"}``; retries of the trial keep it.
@@ -42,12 +42,11 @@ _log = logging.getLogger("pamdp.tune")
 _Path = tuple[str, ...]
 
 
-def preset_hyperparams(env_id: str, pair: str) -> tuple[dict[str, dict[str, Any]], str] | None:
-    """The pair's ``preset=tuned`` kwargs on ``env_id`` (its ``experimental`` block where it
-    has no tuned one) as a trial takes them
-    (``{"hybrid": ..., "discrete": ..., "continuous": ...}``), and where they come from;
-    ``None`` if there is no preset file. An environment without a file of its own gets the
-    generic one's (:func:`pamdp.presets.env_preset_file`), as ``preset=tuned`` does.
+def preset_block(env_id: str, pair: str) -> tuple[Preset, str] | None:
+    """The pair's ``preset=tuned`` block on ``env_id`` (its ``experimental`` block where it
+    has no tuned one, the ``default:`` block where it has neither) and what it is (``"block
+    dqn-sac"``); ``None`` if there is no preset file. An environment without a file of its own
+    gets the generic one's (:func:`pamdp.presets.env_preset_file`), as ``preset=tuned`` does.
 
     :raises ValueError: if the preset file is malformed.
     """
@@ -59,14 +58,28 @@ def preset_hyperparams(env_id: str, pair: str) -> tuple[dict[str, dict[str, Any]
         experimental = load_preset(env_id, pair, "experimental", path=path)
         if experimental.tuned_pair:
             preset, section = experimental, "experimental block"
+    block = f"{section} {pair}" if preset.tuned_pair else f"default block (no {pair} block)"
+    return preset, block
+
+
+def preset_hyperparams(env_id: str, pair: str) -> tuple[dict[str, dict[str, Any]], str] | None:
+    """The kwargs of :func:`preset_block` as a trial takes them
+    (``{"hybrid": ..., "discrete": ..., "continuous": ...}``), and where they come from;
+    ``None`` if there is no preset file.
+
+    :raises ValueError: if the preset file is malformed.
+    """
+    found = preset_block(env_id, pair)
+    if found is None:
+        return None
+    preset, block = found
     hybrid = {k: v for k, v in preset.hybrid.items() if k != "reward_scale"}  # the study's
     hyper = {
         "hybrid": copy.deepcopy(hybrid),
         "discrete": copy.deepcopy(preset.discrete),
         "continuous": copy.deepcopy(preset.continuous),
     }
-    block = f"{section} {pair}" if preset.tuned_pair else f"default block (no {pair} block)"
-    return hyper, f"{path.name}, {block}"
+    return hyper, f"{preset.source.name}, {block}"
 
 
 def space_params(pair: str, hyper: Mapping[str, Mapping[str, Any]]) -> tuple[dict, dict]:
@@ -91,8 +104,8 @@ def space_params(pair: str, hyper: Mapping[str, Mapping[str, Any]]) -> tuple[dic
     params: dict[str, Any] = {}
     fixed: dict[str, Any] = {}
     for role, (sampler, cls) in spaces.items():
-        given = _flatten(hyper.get(role, {}))
-        target = {**_flatten(_defaults(cls)), **given}
+        given = flatten_kwargs(hyper.get(role, {}))
+        target = {**flatten_kwargs(_defaults(cls)), **given}
         role_params, produced = _closest(sampler, role, target)
         params.update(role_params)
         for path, value in given.items():
@@ -133,7 +146,7 @@ def _enqueue_published(study: optuna.Study, env_id: str, algo: str) -> bool:
     from pamdp.baselines import published_hyperparameters
 
     published = published_hyperparameters(algo, env_id)
-    params, produced = _closest(BASELINE_SAMPLERS[algo], "algo", _flatten(published))
+    params, produced = _closest(BASELINE_SAMPLERS[algo], "algo", flatten_kwargs(published))
     fixed = {
         ".".join(("algo", *path)): published.get(path[0])
         for path, value in produced.items()
@@ -163,11 +176,12 @@ def _defaults(cls: Callable) -> dict[str, Any]:
     }
 
 
-def _flatten(kwargs: Mapping[str, Any], prefix: _Path = ()) -> dict[_Path, Any]:
+def flatten_kwargs(kwargs: Mapping[str, Any], prefix: _Path = ()) -> dict[_Path, Any]:
+    """Every leaf of nested ``kwargs`` by its key path (a list is a leaf)."""
     flat: dict[_Path, Any] = {}
     for key, value in kwargs.items():
         if isinstance(value, Mapping):
-            flat.update(_flatten(value, (*prefix, key)))
+            flat.update(flatten_kwargs(value, (*prefix, key)))
         else:
             flat[(*prefix, key)] = value
     return flat
@@ -234,7 +248,7 @@ def _closest(
 
     def run(values: Mapping[str, Any]) -> tuple[_Probe, dict[_Path, Any]]:
         probe = _Probe(values, target)
-        return probe, _flatten(sampler(probe, prefix))  # type: ignore[arg-type]
+        return probe, flatten_kwargs(sampler(probe, prefix))  # type: ignore[arg-type]
 
     candidates = run({})[0].candidates
     base = {name: options[0] for name, options in candidates.items()}

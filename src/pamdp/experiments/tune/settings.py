@@ -209,8 +209,6 @@ def make_settings(env_id: str, pair: str, **kw: Any) -> Settings:
     )
 
 
-
-
 def _check_around(env_id: str, pair: str, params: list[str]) -> list[str]:
     """``params`` of a study around the preset block, checked."""
     from pamdp.experiments.tune.around import check_params
