@@ -1,5 +1,6 @@
 """How the two agents of a HybridPolicy coordinate: which partner explores, the uniform floor
-on the discrete partner, and a learning test that greedy partners fail (they lock in)."""
+on the discrete partner, a learning test that greedy partners fail (they lock in), and one that
+only greedy targets pass (the exploring partner's value misleads the continuous agent)."""
 
 from __future__ import annotations
 
@@ -8,6 +9,7 @@ import collections
 import gymnasium as gym
 import numpy as np
 import pytest
+from gymnasium import spaces
 
 import pamdp
 from helpers import BANDIT
@@ -159,3 +161,69 @@ def test_greedy_partners_lock_in_where_the_default_coordination_learns(seed):
     locked, locked_passes = train_on_the_safe_bandit(seed, **LOCK_IN)
     assert locked < GOOD, (locked, locked_passes)
     assert locked_passes > passes + 0.1, (locked_passes, passes)
+
+
+class SetUpShot(gym.Env):
+    """Set up a shot or play safe, in two decisions.
+
+    First, any action: its parameter ``> 0`` sets up the shot, otherwise the player plays safe.
+    Then, set up, only action 2 scores (reward 1, ``is_success``); played safe, every action
+    pays ``SAFE``. The greedy pair's best return is 1; a continuous agent that values the set-up
+    under a discrete partner who picks at random 60 % of the time expects ``0.4 + 0.6 / 3 = 0.6``
+    from it and plays safe, as Goal's SAC kicks too short in the top band of starts
+    (docs/guide/coordination.md#greedy-targets-greedy_targets).
+    """
+
+    SAFE = 0.75
+
+    def __init__(self) -> None:
+        self.observation_space = spaces.Box(-1, 1, (2,), np.float32)
+        box = spaces.Box(-1, 1, (1,), np.float32)
+        self.action_space = spaces.Tuple((spaces.Discrete(3), spaces.Tuple((box, box, box))))
+
+    def reset(self, *, seed=None, options=None):
+        super().reset(seed=seed)
+        self.state = np.zeros(2, np.float32)  # (decision, set up: +1 / safe: -1)
+        return self.state.copy(), {}
+
+    def step(self, action):
+        k, params = int(action[0]), action[1]
+        if self.state[0] == 0:
+            set_up = float(np.asarray(params[k]).reshape(-1)[0]) > 0
+            self.state = np.array([1, 1 if set_up else -1], np.float32)
+            return self.state.copy(), 0.0, False, False, {}
+        reward = (1.0 if k == 2 else 0.0) if self.state[1] > 0 else self.SAFE
+        return self.state.copy(), reward, True, False, {"is_success": reward == 1.0}
+
+
+def train_on_the_set_up_shot(seed: int, greedy_targets: bool) -> float:
+    """Greedy return after 3,000 steps of DQN–SAC whose discrete partner explores 60 %."""
+    small = {"learning_starts": 100, "policy_kwargs": {"net_arch": [32, 32]}}
+    agent = pamdp.HybridPolicy(
+        SetUpShot,
+        discrete=("dqn", {**small, "target_update_interval": 100, "train_freq": 1,
+                          "exploration_fraction": 0.2}),
+        continuous=("sac", small),
+        partner_exploration="both",
+        partner_epsilon=0.6,
+        share_experience=True,
+        greedy_targets=greedy_targets,
+        turn_steps=250,
+        seed=seed,
+    )
+    agent.learn(3_000)
+    env, returns = SetUpShot(), []
+    for _ in range(10):
+        obs, _ = env.reset()
+        done, total = False, 0.0
+        while not done:
+            obs, reward, terminated, truncated, _ = env.step(agent.predict(obs)[0])
+            total, done = total + reward, terminated or truncated
+        returns.append(total)
+    return float(np.mean(returns))
+
+
+@pytest.mark.slow
+def test_greedy_targets_set_up_the_shot_that_exploring_targets_undervalue():
+    assert train_on_the_set_up_shot(seed=0, greedy_targets=False) == SetUpShot.SAFE
+    assert train_on_the_set_up_shot(seed=0, greedy_targets=True) == 1.0

@@ -164,3 +164,33 @@ def test_goal_starts_splits_the_held_out_episodes_by_where_they_start(tmp_path: 
     assert cells[0] == str(run)
     assert float(cells[1]) == pytest.approx(held["success_rate"], abs=5e-4)
     assert len(cells) == 8 and "—" not in cells  # six bands of y0, each with episodes
+
+
+@pytest.mark.slow
+def test_goal_first_kick_forces_the_kick_it_names_and_prints_its_grid(tmp_path: Path) -> None:
+    """benchmarks/goal_first_kick.py: the parameters it forces execute a kick to exactly the
+    x of its grid through the run's parameter prior, and it prints one row per x."""
+    import subprocess
+    import sys
+
+    run = trained_run(tmp_path, "env=goal", "total_timesteps=300")  # the block: with a prior
+    path = Path(__file__).resolve().parents[1] / "benchmarks" / "goal_first_kick.py"
+    spec = importlib.util.spec_from_file_location("goal_first_kick", path)
+    first_kick = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(first_kick)
+    cfg, _, agent = enjoy.load_agent(run, "final")
+    env = enjoy.make_env(cfg, None)
+    assert first_kick.prior_layer(env) is not None
+    for seed in range(3):
+        obs, _ = env.reset(seed=seed)
+        for x in (0.5, 3.0, 6.0):
+            forced = agent.layout.action(0, agent.layout.to_env(
+                first_kick.agent_parameters(agent, env, obs, x)))
+            assert first_kick.executed_kick(agent, env, forced) == pytest.approx(x, abs=1e-3)
+    out = subprocess.run(
+        [sys.executable, str(path), str(run), "--episodes", "4"],
+        capture_output=True, text=True, timeout=300, check=True,
+    ).stdout
+    assert "4 starts with y0 >= 10" in out
+    rows = [line for line in out.splitlines() if line.startswith("| ") and line[2].isdigit()]
+    assert [float(row.split("|")[1]) for row in rows] == list(first_kick.GRID)

@@ -11,10 +11,12 @@ import gymnasium as gym
 import numpy as np
 import pytest
 from stable_baselines3 import DQN, SAC
+from stable_baselines3.common.buffers import NStepReplayBuffer
 
 import pamdp
 from helpers import BANDIT, FAST, pamdp_cli
 from pamdp.envs.bandit import ContextualBanditEnv
+from pamdp.hybrid.targets import TargetObservationReplayBuffer
 
 OPTIMUM = ContextualBanditEnv.optimal_return
 PAPER_PAIRS = [(d, c) for d in ("dqn", "ppo", "a2c") for c in ("sac", "td3", "ddpg", "ppo", "a2c")]
@@ -206,16 +208,80 @@ def test_shared_experience_is_saved_and_needs_a_replay_buffer(tmp_path):
     assert plain.models["continuous"].replay_buffer.size() < 64 and not plain.live.listeners
 
 
+@pytest.mark.parametrize(("normalize", "share_experience"),
+                         [(False, False), (False, True), (True, True)])
+def test_greedy_targets_store_the_discrete_partners_greedy_k_as_the_next_one(
+    normalize, share_experience
+):
+    StepLog.steps, StepLog.resets = [], 0
+    agent = pamdp.HybridPolicy(
+        lambda: StepLog(gym.make(BANDIT)),
+        discrete=("dqn", {"learning_starts": 1_000}),  # untrained: a fixed greedy choice
+        continuous=("sac", {"learning_starts": 1_000}),
+        turn_steps=(7, 5),
+        partner_epsilon=1.0,  # the continuous agent's turns act on uniformly random ks
+        greedy_targets=True,
+        share_experience=share_experience,
+        normalize=normalize,
+        seed=0,
+    )
+    agent.learn(60)
+    buffer, dqn = agent.continuous_model.replay_buffer, agent.discrete_model
+    n = buffer.size()
+    assert n == 60 if share_experience else 0 < n < 60
+
+    def greedy(states):
+        return dqn.predict(agent._observation_for("discrete", states), deterministic=True)[0]
+
+    states, next_states = buffer.observations[:n, 0, :3], buffer.next_observations[:n, 0, :3]
+    if normalize:  # the buffer keeps unnormalised states, its targets' too, as SB3 does
+        for i, (_, _, _, next_obs, done) in enumerate(StepLog.steps):
+            if not done:  # SB3 round-trips a terminal one through the clip
+                np.testing.assert_allclose(next_states[i], next_obs, rtol=1e-6)
+        return  # (the greedy k was chosen under the statistics of its time)
+    next_ks = buffer.next_observations[:n, 0, 3:].argmax(axis=1)
+    np.testing.assert_array_equal(next_ks, greedy(next_states))
+    acted = buffer.observations[:n, 0, 3:].argmax(axis=1)
+    assert (acted != greedy(states)).any(), "the agent still acts on the explored ks"
+
+
+def test_greedy_targets_are_saved_and_refuse_what_cannot_have_them(tmp_path):
+    agent = pamdp.HybridPolicy(BANDIT, FAST["dqn"], FAST["td3"], greedy_targets=True, seed=0)
+    agent.learn(64)
+    agent.save(tmp_path / "agent")
+    loaded = pamdp.HybridPolicy.load(tmp_path / "agent.zip", env=BANDIT)
+    assert loaded.greedy_targets and loaded.views["continuous"].target_partner is not None
+    loaded.learn(64)  # stores its targets through the same buffer class after loading
+    assert type(loaded.continuous_model.replay_buffer) is TargetObservationReplayBuffer
+    plain = pamdp.HybridPolicy(BANDIT, FAST["dqn"], FAST["td3"], seed=0)
+    assert not plain.greedy_targets and plain.views["continuous"].target_partner is None
+    with pytest.raises(ValueError, match=r"needs an off-policy continuous agent.*PPO"):
+        pamdp.HybridPolicy(BANDIT, FAST["dqn"], FAST["ppo"], greedy_targets=True)
+    with pytest.raises(ValueError, match="greedy_targets=True needs include_action=True"):
+        pamdp.HybridPolicy(BANDIT, FAST["dqn"], FAST["sac"], greedy_targets=True,
+                           include_action=False)
+    with pytest.raises(ValueError, match="was given replay_buffer_class=NStepReplayBuffer"):
+        pamdp.HybridPolicy(BANDIT, FAST["dqn"],
+                           ("sac", {"replay_buffer_class": NStepReplayBuffer}),
+                           greedy_targets=True)
+    with pytest.raises(TypeError, match="greedy_targets must be True or False"):
+        pamdp.HybridPolicy(BANDIT, FAST["dqn"], FAST["sac"], greedy_targets="yes")
+
+
 @pytest.mark.slow
-def test_pamdp_train_takes_share_experience_and_refuses_a_bad_value(tmp_path):
+def test_pamdp_train_takes_share_experience_and_greedy_targets_and_refuses_a_bad_value(
+    tmp_path,
+):
     tiny = ["env=bandit", "discrete=dqn", "continuous=sac", "total_timesteps=200",
             "eval_freq=100", "n_eval_episodes=5", "torch_threads=1"]
     run = tmp_path / "run"
-    result = pamdp_cli("train", *tiny, "share_experience=true", f"hydra.run.dir={run}",
-                       cwd=tmp_path)
+    result = pamdp_cli("train", *tiny, "share_experience=true", "greedy_targets=true",
+                       f"hydra.run.dir={run}", cwd=tmp_path)
     assert result.returncode == 0, result.stderr
-    assert pamdp.HybridPolicy.load(run / "final_model.zip").share_experience
-    assert "share_experience: true" in (run / "config.yaml").read_text()
+    trained = pamdp.HybridPolicy.load(run / "final_model.zip")
+    assert trained.share_experience and trained.greedy_targets
+    config = (run / "config.yaml").read_text()
+    assert "share_experience: true" in config and "greedy_targets: true" in config
     result = pamdp_cli("train", *tiny, "share_experience=sometimes",
                        f"hydra.run.dir={tmp_path / 'bad'}", cwd=tmp_path)
     assert result.returncode != 0, result.stderr

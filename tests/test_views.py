@@ -9,6 +9,7 @@ from stable_baselines3.common.env_util import make_vec_env
 from stable_baselines3.common.vec_env import SubprocVecEnv
 
 import pamdp
+from pamdp.hybrid.targets import TARGET_OBSERVATION
 from pamdp.spaces import check_pamdp_action_space
 
 SEED = 3
@@ -89,6 +90,28 @@ def test_parameter_view_transitions_are_the_pamdps(env_id):
                 # The next decision's k, as the partner would choose it in the final state.
                 k_final = partner(e_terminal[None])[0]
                 np.testing.assert_array_equal(terminal[-n_actions:], np.eye(n_actions)[k_final])
+
+
+def test_parameter_view_puts_the_target_partners_k_in_the_targets_next_observation():
+    _, parameter_view = pamdp.make_views(make_vec_env("PamdpBandit-v0", 2, seed=SEED))
+    rng = np.random.default_rng(0)
+    parameter_view.partner = lambda states: rng.integers(3, size=len(states))  # exploring
+
+    def greedy(states):
+        return (np.floor(np.abs(states).sum(axis=1) * 7) % 3).astype(int)
+
+    parameter_view.target_partner = greedy
+    obs, ended, explored_differs = parameter_view.reset(), 0, False
+    for _ in range(30):
+        obs, _, dones, infos = parameter_view.step(rng.uniform(-1, 1, (2, 2)))
+        for i, info in enumerate(infos):
+            final = info["terminal_observation"] if dones[i] else obs[i]
+            target = info[TARGET_OBSERVATION]
+            np.testing.assert_array_equal(target[:-3], final[:-3])  # the same next state
+            np.testing.assert_array_equal(target[-3:], np.eye(3)[greedy(final[None, :-3])[0]])
+            explored_differs |= not np.array_equal(target[-3:], final[-3:])
+        ended += int(dones.sum())
+    assert ended > 0 and explored_differs  # the view acts on the exploring partner's k
 
 
 def test_parameter_view_without_the_action_one_hot():

@@ -71,7 +71,7 @@ def make_hybrid(ctx: AgentContext) -> Agent:
     coordination = {
         key: OmegaConf.to_container(cfg[key]) if OmegaConf.is_config(cfg[key]) else cfg[key]
         for key in ("partner_exploration", "partner_epsilon", "reward_scale", "normalize",
-                    "share_experience")
+                    "share_experience", "greedy_targets")
         if cfg[key] is not None
     }
     return HybridPolicy(

@@ -69,6 +69,7 @@ class TrainConfig:
     reward_scale: float | None = None
     normalize: Any = None
     share_experience: bool | None = None
+    greedy_targets: bool | None = None
     n_envs: int | None = None
     eval_freq: int | None = None
     n_eval_episodes: int = MISSING
@@ -100,7 +101,7 @@ MIN_EVAL_FREQ = 10_000
 #: The :class:`pamdp.HybridPolicy` options a preset may set (each a top-level key here).
 PRESET_OPTIONS = (
     "turn_steps", "partner_exploration", "partner_epsilon", "reward_scale", "normalize",
-    "share_experience", "n_envs",
+    "share_experience", "greedy_targets", "n_envs",
 )
 
 
@@ -110,10 +111,11 @@ def apply_preset(cfg: DictConfig) -> DictConfig:
     What the command line or the YAML sets explicitly wins: the preset only fills
     ``discrete.kwargs`` and ``continuous.kwargs`` (merged key by key under the given ones),
     the pairing keys left ``null`` (``turn_steps``, ``partner_exploration``,
-    ``partner_epsilon``, ``reward_scale``, ``normalize``, ``share_experience``, ``n_envs``),
-    ``env.wrapper`` and ``total_timesteps``; ``eval_freq`` left ``null`` becomes a tenth of
-    the budget (at least 10,000 steps). Methods other than the hybrid pair have no presets;
-    for them only the defaults of the budget and ``n_envs`` apply.
+    ``partner_epsilon``, ``reward_scale``, ``normalize``, ``share_experience``,
+    ``greedy_targets``, ``n_envs``), ``env.wrapper`` and ``total_timesteps``; ``eval_freq``
+    left ``null`` becomes a tenth of the budget (at least 10,000 steps). Methods other than
+    the hybrid pair have no presets; for them only the defaults of the budget and ``n_envs``
+    apply.
 
     :raises ConfigError: for an unknown preset, a missing or malformed preset file, or a preset
         option ``pamdp train`` does not know.

@@ -20,6 +20,7 @@ from stable_baselines3.common.base_class import BaseAlgorithm
 from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.logger import HumanOutputFormat, Logger, make_output_format
 from stable_baselines3.common.monitor import Monitor
+from stable_baselines3.common.off_policy_algorithm import OffPolicyAlgorithm
 from stable_baselines3.common.on_policy_algorithm import OnPolicyAlgorithm
 from stable_baselines3.common.type_aliases import TrainFrequencyUnit
 from stable_baselines3.common.utils import get_latest_run_id
@@ -48,6 +49,7 @@ from pamdp.hybrid.normalization import (
     normalization_from_meta,
     normalize_observation,
 )
+from pamdp.hybrid.targets import TargetObservationReplayBuffer
 from pamdp.hybrid.views import (
     DiscreteView,
     PamdpTransition,
@@ -162,6 +164,12 @@ class HybridPolicy(PamdpAgent):
         Its number of updates is unchanged. The parameter view's next ``k`` is drawn from the
         discrete partner, as in the agent's own steps; the discrete agent's stored steps carry
         the parameters the continuous agent explored with.
+    :param greedy_targets: whether the continuous agent's targets bootstrap from the discrete
+        partner's greedy ``k`` in the next state instead of the ``k`` it explored with
+        (:mod:`pamdp.hybrid.targets`): its critic then learns the value of the greedy pair it
+        is evaluated as, while the discrete agent's exploration and ``partner_epsilon`` only
+        spread its training data. Needs an off-policy continuous agent (SAC, TD3, DDPG, TQC,
+        CrossQ) with SB3's replay buffer, and ``include_action``.
     :param seed: seed of the agents and the environments; the same seed gives the same run.
     :param device: torch device of both agents.
     :param tensorboard_log: directory for TensorBoard logs, one run per agent, named
@@ -197,6 +205,7 @@ class HybridPolicy(PamdpAgent):
         reward_scale: float = 1.0,
         normalize: bool | str | Mapping[str, Any] | None = False,
         share_experience: bool = False,
+        greedy_targets: bool = False,
         seed: int | None = None,
         device: str = "auto",
         tensorboard_log: str | None = None,
@@ -218,6 +227,9 @@ class HybridPolicy(PamdpAgent):
         if not isinstance(share_experience, bool):
             raise TypeError(f"share_experience must be True or False, got {share_experience!r}.")
         self.share_experience = share_experience
+        self.greedy_targets = _check_greedy_targets(greedy_targets, include_action)
+        if greedy_targets:
+            classes["continuous"] = _with_target_buffer(*classes["continuous"])
         self.seed = seed
         self.verbose = verbose
         self.tensorboard_log = tensorboard_log
@@ -293,6 +305,10 @@ class HybridPolicy(PamdpAgent):
             self._observation_for("continuous", obs), deterministic=greedy_continuous
         )[0]
         self.views["continuous"].partner = choose_k
+        if self.greedy_targets:
+            self.views["continuous"].target_partner = lambda obs: discrete.predict(
+                self._observation_for("discrete", obs), deterministic=True
+            )[0]
         self._turn: Role | None = None
         if self.share_experience:
             if not any(_replay_buffer(m) is not None for m in self.models.values()):
@@ -490,6 +506,7 @@ class HybridPolicy(PamdpAgent):
             "partner_epsilon": self.partner_epsilon,
             "reward_scale": self.reward_scale,
             "share_experience": self.share_experience,
+            "greedy_targets": self.greedy_targets,
             "normalization": None if self.normalize is None else {
                 "settings": self.normalize.to_meta(),
                 **{role: self.statistics[role].to_meta() for role in _ROLES},
@@ -543,6 +560,10 @@ class HybridPolicy(PamdpAgent):
             if not isinstance(self.share_experience, bool):
                 raise ValueError(f"share_experience must be true or false, got "
                                  f"{self.share_experience!r}.")
+            self.greedy_targets = meta.get("greedy_targets", False)
+            if not isinstance(self.greedy_targets, bool):
+                raise ValueError(f"greedy_targets must be true or false, got "
+                                 f"{self.greedy_targets!r}.")
             self.normalize, self.statistics = normalization_from_meta(
                 meta.get("normalization"), int(np.prod(meta["observation_shape"]))
             )
@@ -656,6 +677,35 @@ def _check_partner_exploration(value: Any) -> PartnerExploration:
             f"partner_exploration must be one of {list(_PARTNER_EXPLORATION)}, got {value!r}."
         )
     return value
+
+
+def _check_greedy_targets(value: Any, include_action: bool) -> bool:
+    if not isinstance(value, bool):
+        raise TypeError(f"greedy_targets must be True or False, got {value!r}.")
+    if value and not include_action:
+        raise ValueError(
+            "greedy_targets=True needs include_action=True: without the one-hot of k in its "
+            "observation the continuous agent's targets do not depend on the next k."
+        )
+    return value
+
+
+def _with_target_buffer(
+    cls: type[BaseAlgorithm], kwargs: dict[str, Any]
+) -> tuple[type[BaseAlgorithm], dict[str, Any]]:
+    """The continuous agent's class and kwargs, with the replay buffer of ``greedy_targets``."""
+    if not issubclass(cls, OffPolicyAlgorithm):
+        raise ValueError(
+            f"greedy_targets=True needs an off-policy continuous agent with a replay buffer "
+            f"(SAC, TD3, DDPG, TQC, CrossQ); {cls.__name__} has none."
+        )
+    given = kwargs.get("replay_buffer_class")
+    if given is not None and not issubclass(given, TargetObservationReplayBuffer):
+        raise ValueError(
+            "greedy_targets=True stores its targets with TargetObservationReplayBuffer; the "
+            f"continuous agent was given replay_buffer_class={given.__name__}."
+        )
+    return cls, {**kwargs, "replay_buffer_class": TargetObservationReplayBuffer}
 
 
 def _check_reward_scale(value: Any) -> float:

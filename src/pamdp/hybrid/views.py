@@ -18,6 +18,7 @@ from gymnasium import spaces
 from stable_baselines3.common.vec_env import VecEnv
 from stable_baselines3.common.vec_env.base_vec_env import VecEnvObs, VecEnvStepReturn
 
+from pamdp.hybrid.targets import TARGET_OBSERVATION
 from pamdp.spaces import ParameterLayout, check_pamdp_action_space
 from pamdp.wrappers.adapters import OneOfParameters, one_of_action
 from pamdp.wrappers.decomposed import check_box_observation_space
@@ -239,6 +240,12 @@ class ParameterView(PamdpToMdpView):
     ``terminal_observation`` of an episode that ended, so that bootstrapping from a truncated
     episode uses the value of the state the agent would really act in.
 
+    If :attr:`target_partner` is set (``HybridPolicy(greedy_targets=True)``), each step's
+    ``infos`` also hold, under :data:`pamdp.hybrid.targets.TARGET_OBSERVATION`, the next (or
+    terminal) observation with *its* choice of ``k``: the observation an agent's targets
+    bootstrap from, when it learns through a
+    :class:`pamdp.hybrid.targets.TargetObservationReplayBuffer`.
+
     :param include_action: append the one-hot of ``k`` to the state (the paper's enhanced
         state ``(s, a_d)``). ``False`` reproduces the paper's reference implementation, in which
         the parameter agent never sees which action it parameterises.
@@ -258,6 +265,9 @@ class ParameterView(PamdpToMdpView):
             observation_space = state_space
         super().__init__(live, observation_space, live.layout.normalized_space())
         self._pending: tuple[int, np.ndarray] | None = None  # (live version, chosen ks)
+        #: The discrete policy whose ``k`` the targets' next observations carry (``None``:
+        #: the partner's, the ``k`` the view acts on).
+        self.target_partner: Partner | None = None
 
     def observe_with(self, state: np.ndarray, ks: np.ndarray) -> np.ndarray:
         """The view observation of ``state`` with discrete actions ``ks`` already chosen."""
@@ -280,8 +290,13 @@ class ParameterView(PamdpToMdpView):
         """As :meth:`PamdpToMdpView.experience`; the next observation's ``k`` is the discrete
         partner's choice in the next (or terminal) state, as in :meth:`step_wait`."""
         final = step.final_states()
+        choose = self._choose if self.target_partner is None else self._choose_target
         return (self.observe_with(step.states, step.ks), step.params,
-                self.observe_with(final, self._choose(final)))
+                self.observe_with(final, choose(final)))
+
+    def _choose_target(self, state: np.ndarray) -> np.ndarray:
+        ks = np.asarray(self.target_partner(state))  # type: ignore[misc]
+        return ks.reshape(len(state)).astype(np.int64)
 
     def step_wait(self) -> VecEnvStepReturn:
         ks = self._pending_actions()
@@ -294,6 +309,12 @@ class ParameterView(PamdpToMdpView):
             terminal_obs = self.observe_with(terminal_states, self._choose(terminal_states))
             for i, o in zip(ended, terminal_obs):
                 infos[i]["terminal_observation"] = o
+        if self.target_partner is not None:
+            final = np.array(state, copy=True)
+            if ended:
+                final[ended] = terminal_states
+            for info, target in zip(infos, self.observe_with(final, self._choose_target(final))):
+                info[TARGET_OBSERVATION] = target
         return obs, rewards, dones, infos
 
 

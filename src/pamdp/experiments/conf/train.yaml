@@ -55,6 +55,10 @@ normalize: null
 # Whether each off-policy agent (DQN, SAC, TD3, ...) also stores its partner's turns in its
 # replay buffer, so that it learns from every step of the run. null: the preset's, else false.
 share_experience: null
+# Whether the continuous agent's targets bootstrap from the discrete partner's greedy k in the
+# next state, not the k it explored with (needs an off-policy continuous agent). null: the
+# preset's, else false.
+greedy_targets: null
 # Environment copies stepped together (each agent then takes one gradient step or rollout
 # step per n_envs PAMDP steps). null: the preset's, else 1.
 n_envs: null

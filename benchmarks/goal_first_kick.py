@@ -1,0 +1,142 @@
+"""Goal's top band: the first kick a trained pair makes, what it is worth, and what its critic
+believes it is worth.
+
+Episodes that start with the player at ``y0 >= 10`` (Goal-v0 starts at ``(0, y0)``, ``y0``
+uniform in ``[-15, 15]``) are where the DQN–SAC pair loses most (``benchmarks/goal_starts.py``).
+A kick-to aims at ``(x, x)`` (its second parameter has no effect, as in the original), so from
+there the only choice is ``x``. For each run's final model this script plays greedy episodes
+from such starts (reset seeds from ``--first-seed``, the first ``--episodes`` whose ``y0 >= 10``)
+and prints P(goal), the agent's own first kick, and for a grid of ``x``: P(goal) when the first
+action is a kick to ``(x, x)`` and the pair plays on greedily, beside the continuous agent's
+critic (the smaller of SAC's or TD3's two Q-values, in learning units: reward / 50) for that
+first kick, averaged over the same starts:
+
+    python benchmarks/goal_first_kick.py runs/verify-block/Goal-v0/hybrid-dqn-sac/seed38*
+"""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+GRID = (0.5, 1.0, 2.0, 3.0, 4.0, 5.0, 6.0)
+KICK = 0
+
+
+def prior_layer(env: Any) -> Any:
+    """The run's ``ParameterPrior`` wrapper, or ``None`` if it acts without a prior."""
+    from pamdp.wrappers.parameter_prior import ParameterPrior
+
+    while env is not None:
+        if isinstance(env, ParameterPrior):
+            return env
+        env = getattr(env, "env", None)
+    return None
+
+
+def agent_parameters(agent: Any, env: Any, obs: np.ndarray, x: float) -> np.ndarray:
+    """The agent's normalised parameters (``[-1, 1]^P``) that execute a kick to ``(x, x)`` in
+    ``obs``: its own parameters, with the kick's first one set so that, through the run's
+    prior if it has one, the environment receives ``x``."""
+    layout, i = agent.layout, agent.layout.slices[KICK].start
+    _, params = agent.predict(obs, deterministic=True)[0]
+    flat = np.array(layout.join(params), np.float64)
+    flat[i] = x
+    normalized = np.array(layout.to_normalized(flat), np.float64)
+    layer = prior_layer(env)
+    if layer is not None:  # the prior executes tanh(atanh(u) + atanh(c)): invert it
+        limit = 1 - 1e-6
+        centre = np.clip(layer.prior(obs)[i], -limit, limit)
+        normalized[i] = np.tanh(np.arctanh(np.clip(normalized[i], -limit, limit))
+                                - np.arctanh(centre))
+    return normalized
+
+
+def executed_kick(agent: Any, env: Any, action: Any) -> float:
+    """The ``x`` the environment receives for the agent's kick-to ``action`` in its current
+    state."""
+    layer = prior_layer(env)
+    executed = layer.action(action) if layer is not None else action
+    return float(agent.layout.join(executed[1])[agent.layout.slices[KICK].start])
+
+
+def play(
+    agent: Any, env: Any, seed: int, first: np.ndarray | None
+) -> tuple[bool, float | None]:
+    """One greedy episode from reset ``seed``; ``first``: normalised parameters of a kick-to
+    that replaces the agent's first action. Returns whether it scored and the ``x`` of the
+    agent's own first action if that is a kick (else ``None``)."""
+    layout = agent.layout
+    obs, _ = env.reset(seed=seed)
+    own = agent.predict(obs, deterministic=True)[0]
+    own_kick = executed_kick(agent, env, own) if int(own[0]) == KICK else None
+    action = own if first is None else layout.action(KICK, layout.to_env(first))
+    done, info = False, {}
+    while not done:
+        obs, _, terminated, truncated, info = env.step(action)
+        done = terminated or truncated
+        if not done:
+            action = agent.predict(obs, deterministic=True)[0]
+    return bool(info["is_success"]), own_kick
+
+
+def critic_value(agent: Any, obs: np.ndarray, normalized: np.ndarray) -> float:
+    """The continuous agent's critic (min of its two Q-values) for ``normalized`` after k."""
+    import torch
+
+    from pamdp.hybrid.views import with_action
+
+    model = agent.models["continuous"]
+    seen = agent._observation_for(
+        "continuous", with_action(obs[None], np.array([KICK]), agent.layout.n_actions)
+    )
+    with torch.no_grad():
+        values = model.critic(torch.as_tensor(seen, dtype=torch.float32),
+                              torch.as_tensor(normalized[None], dtype=torch.float32))
+    return float(torch.min(torch.cat(values, dim=1)))
+
+
+def main(argv: list[str] | None = None) -> None:
+    import torch
+
+    from pamdp.experiments.enjoy import load_agent, make_env
+
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("run_dirs", nargs="+", type=Path)
+    parser.add_argument("--episodes", type=int, default=100)
+    parser.add_argument("--first-seed", type=int, default=3_000_000)
+    args = parser.parse_args(argv)
+    torch.set_num_threads(1)
+    for run_dir in args.run_dirs:
+        cfg, _, agent = load_agent(run_dir, "final")
+        env = make_env(cfg, None)
+        seeds, seed = [], args.first_seed
+        while len(seeds) < args.episodes:
+            env.reset(seed=seed)
+            if env.unwrapped.state_vector()[1] >= 10:
+                seeds.append(seed)
+            seed += 1
+        greedy = [play(agent, env, s, None) for s in seeds]
+        kicks = [x for _, x in greedy if x is not None]
+        print(f"\n{run_dir}: {len(seeds)} starts with y0 >= 10, P(goal) "
+              f"{np.mean([scored for scored, _ in greedy]):.2f}, shoots first "
+              f"{1 - len(kicks) / len(seeds):.0%}, first kick x "
+              f"{np.mean(kicks) if kicks else float('nan'):.2f} (mean)")
+        print("| first kick to (x, x) | P(goal), then greedy | critic |")
+        print("|---:|---:|---:|")
+        for x in GRID:
+            scored, values = [], []
+            for s in seeds:
+                obs, _ = env.reset(seed=s)
+                first = agent_parameters(agent, env, obs, x)
+                values.append(critic_value(agent, obs, first))
+                scored.append(play(agent, env, s, first)[0])
+            print(f"| {x:g} | {np.mean(scored):.2f} | {np.mean(values):+.3f} |", flush=True)
+        env.close()
+
+
+if __name__ == "__main__":
+    main()
