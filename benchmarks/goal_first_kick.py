@@ -6,10 +6,11 @@ uniform in ``[-15, 15]``) are where the DQN–SAC pair loses most (``benchmarks/
 A kick-to aims at ``(x, x)`` (its second parameter has no effect, as in the original), so from
 there the only choice is ``x``. For each run's final model this script plays greedy episodes
 from such starts (reset seeds from ``--first-seed``, the first ``--episodes`` whose ``y0 >= 10``)
-and prints P(goal), the agent's own first kick, and for a grid of ``x``: P(goal) when the first
-action is a kick to ``(x, x)`` and the pair plays on greedily, beside the continuous agent's
-critic (the smaller of SAC's or TD3's two Q-values, in learning units: reward / 50) for that
-first kick, averaged over the same starts:
+and prints P(goal), the agent's own first kick, and for a grid of ``x``, then for the kick
+the continuous agent would choose itself (whatever the discrete agent chose): P(goal) when the
+first action is that kick and the pair plays on greedily, beside the continuous agent's critic
+(the smallest of its Q-values, or TQC's truncated mean, in learning units: reward / 50) for
+that first kick, averaged over the same starts:
 
     python benchmarks/goal_first_kick.py runs/verify-block/Goal-v0/hybrid-dqn-sac/seed38*
 """
@@ -83,6 +84,17 @@ def play(
     return bool(info["is_success"]), own_kick
 
 
+def own_kick(agent: Any, obs: np.ndarray) -> np.ndarray:
+    """The continuous agent's normalised parameters for a kick-to in ``obs`` (greedy)."""
+    from pamdp.hybrid.views import with_action
+
+    seen = agent._observation_for(
+        "continuous", with_action(obs[None], np.array([KICK]), agent.layout.n_actions)
+    )
+    return np.asarray(agent.models["continuous"].predict(seen, deterministic=True)[0][0],
+                      np.float64)
+
+
 def critic_value(agent: Any, obs: np.ndarray, normalized: np.ndarray) -> float:
     """The continuous agent's critic (min of its two Q-values) for ``normalized`` after k."""
     import torch
@@ -96,6 +108,10 @@ def critic_value(agent: Any, obs: np.ndarray, normalized: np.ndarray) -> float:
     with torch.no_grad():
         values = model.critic(torch.as_tensor(seen, dtype=torch.float32),
                               torch.as_tensor(normalized[None], dtype=torch.float32))
+    if isinstance(values, torch.Tensor):  # TQC: (1, critics, quantiles); its truncated mean
+        pooled = torch.sort(values.reshape(-1)).values
+        return float(pooled[: len(pooled) - model.top_quantiles_to_drop_per_net
+                            * values.shape[1]].mean())
     return float(torch.min(torch.cat(values, dim=1)))
 
 
@@ -135,6 +151,16 @@ def main(argv: list[str] | None = None) -> None:
                 values.append(critic_value(agent, obs, first))
                 scored.append(play(agent, env, s, first)[0])
             print(f"| {x:g} | {np.mean(scored):.2f} | {np.mean(values):+.3f} |", flush=True)
+        scored, values, xs = [], [], []
+        for s in seeds:
+            obs, _ = env.reset(seed=s)
+            first = own_kick(agent, obs)
+            values.append(critic_value(agent, obs, first))
+            xs.append(executed_kick(agent, env, agent.layout.action(
+                KICK, agent.layout.to_env(first))))
+            scored.append(play(agent, env, s, first)[0])
+        print(f"| its own (x {np.mean(xs):.2f}, {np.min(xs):.2f}–{np.max(xs):.2f}) | "
+              f"{np.mean(scored):.2f} | {np.mean(values):+.3f} |", flush=True)
         env.close()
 
 
