@@ -6,11 +6,12 @@ uniform in ``[-15, 15]``) are where the DQN–SAC pair loses most (``benchmarks/
 A kick-to aims at ``(x, x)`` (its second parameter has no effect, as in the original), so from
 there the only choice is ``x``. For each run's final model this script plays greedy episodes
 from such starts (reset seeds from ``--first-seed``, the first ``--episodes`` whose ``y0 >= 10``)
-and prints P(goal), the agent's own first kick, and for a grid of ``x``, then for the kick
-the continuous agent would choose itself (whatever the discrete agent chose): P(goal) when the
-first action is that kick and the pair plays on greedily, beside the continuous agent's critic
-(the smallest of its Q-values, or TQC's truncated mean, in learning units: reward / 50) for
-that first kick, averaged over the same starts:
+and prints P(goal), the agent's own first kick and how much SAC varies it; then, for a grid of
+``x`` and for the kick the continuous agent would choose itself (whatever the discrete agent
+chose), P(goal) when the first action is that kick and the pair plays on greedily (or, with
+``--continuation exploring``, as the continuous agent's turns saw it at the end of training),
+beside the continuous agent's critic (the smallest of its Q-values, or TQC's truncated mean, in
+learning units: reward / 50) for that first kick, averaged over the same starts:
 
     python benchmarks/goal_first_kick.py runs/verify-block/Goal-v0/hybrid-dqn-sac/seed38*
 """
@@ -64,12 +65,40 @@ def executed_kick(agent: Any, env: Any, action: Any) -> float:
     return float(agent.layout.join(executed[1])[agent.layout.slices[KICK].start])
 
 
+def greedy(agent: Any) -> Any:
+    """The pair as it is evaluated: both agents greedy."""
+    return lambda obs: agent.predict(obs, deterministic=True)[0]
+
+
+def exploring(agent: Any, seed: int = 0) -> Any:
+    """The pair as the continuous agent's turns see it at the end of training: the discrete
+    agent's own exploration (DQN's final ε), the run's ``partner_epsilon`` at the end, and the
+    continuous agent sampling its parameters."""
+    from pamdp.hybrid.views import with_action
+
+    discrete, continuous = agent.models["discrete"], agent.models["continuous"]
+    epsilon, layout, rng = agent._partner_epsilon(0.0), agent.layout, np.random.default_rng(seed)
+
+    def act(obs: np.ndarray) -> Any:
+        seen = agent._observation_for("discrete", obs[None])
+        k = int(np.asarray(discrete.predict(seen, deterministic=False)[0]).reshape(-1)[0])
+        if rng.random() < epsilon:
+            k = int(rng.integers(layout.n_actions))
+        enhanced = agent._observation_for(
+            "continuous", with_action(obs[None], np.array([k]), layout.n_actions))
+        params = np.asarray(continuous.predict(enhanced, deterministic=False)[0])[0]
+        return layout.action(k, layout.to_env(params))
+
+    return act
+
+
 def play(
-    agent: Any, env: Any, seed: int, first: np.ndarray | None
+    agent: Any, env: Any, seed: int, first: np.ndarray | None, then: Any
 ) -> tuple[bool, float | None]:
-    """One greedy episode from reset ``seed``; ``first``: normalised parameters of a kick-to
-    that replaces the agent's first action. Returns whether it scored and the ``x`` of the
-    agent's own first action if that is a kick (else ``None``)."""
+    """One episode from reset ``seed`` played by ``then`` (:func:`greedy` or
+    :func:`exploring`); ``first``: normalised parameters of a kick-to that replaces the first
+    action. Returns whether it scored and the ``x`` of the agent's own greedy first action if
+    that is a kick (else ``None``)."""
     layout = agent.layout
     obs, _ = env.reset(seed=seed)
     own = agent.predict(obs, deterministic=True)[0]
@@ -80,7 +109,7 @@ def play(
         obs, _, terminated, truncated, info = env.step(action)
         done = terminated or truncated
         if not done:
-            action = agent.predict(obs, deterministic=True)[0]
+            action = then(obs)
     return bool(info["is_success"]), own_kick
 
 
@@ -93,6 +122,24 @@ def own_kick(agent: Any, obs: np.ndarray) -> np.ndarray:
     )
     return np.asarray(agent.models["continuous"].predict(seen, deterministic=True)[0][0],
                       np.float64)
+
+
+def kick_spread(agent: Any, obs: np.ndarray) -> float:
+    """The pre-tanh standard deviation of a SAC (or TQC) agent's kick ``x`` in ``obs``, the
+    spread of the kicks it tries there; NaN for other agents."""
+    import torch
+
+    from pamdp.hybrid.views import with_action
+
+    actor = getattr(agent.models["continuous"], "actor", None)
+    if not hasattr(actor, "get_action_dist_params"):
+        return float("nan")
+    seen = agent._observation_for(
+        "continuous", with_action(obs[None], np.array([KICK]), agent.layout.n_actions)
+    )
+    with torch.no_grad():
+        _, log_std, _ = actor.get_action_dist_params(torch.as_tensor(seen, dtype=torch.float32))
+    return float(log_std[0, agent.layout.slices[KICK].start].exp())
 
 
 def critic_value(agent: Any, obs: np.ndarray, normalized: np.ndarray) -> float:
@@ -124,6 +171,9 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("run_dirs", nargs="+", type=Path)
     parser.add_argument("--episodes", type=int, default=100)
     parser.add_argument("--first-seed", type=int, default=3_000_000)
+    parser.add_argument("--continuation", choices=("greedy", "exploring"), default="greedy",
+                        help="how the pair plays on after the first kick (default: greedy, as "
+                             "evaluated; exploring: as the continuous agent's turns see it)")
     args = parser.parse_args(argv)
     torch.set_num_threads(1)
     for run_dir in args.run_dirs:
@@ -135,13 +185,16 @@ def main(argv: list[str] | None = None) -> None:
             if env.unwrapped.state_vector()[1] >= 10:
                 seeds.append(seed)
             seed += 1
-        greedy = [play(agent, env, s, None) for s in seeds]
-        kicks = [x for _, x in greedy if x is not None]
+        then = greedy(agent) if args.continuation == "greedy" else exploring(agent)
+        own_play = [play(agent, env, s, None, greedy(agent)) for s in seeds]
+        kicks = [x for _, x in own_play if x is not None]
+        spread = np.mean([kick_spread(agent, env.reset(seed=s)[0]) for s in seeds])
         print(f"\n{run_dir}: {len(seeds)} starts with y0 >= 10, P(goal) "
-              f"{np.mean([scored for scored, _ in greedy]):.2f}, shoots first "
+              f"{np.mean([scored for scored, _ in own_play]):.2f}, shoots first "
               f"{1 - len(kicks) / len(seeds):.0%}, first kick x "
-              f"{np.mean(kicks) if kicks else float('nan'):.2f} (mean)")
-        print("| first kick to (x, x) | P(goal), then greedy | critic |")
+              f"{np.mean(kicks) if kicks else float('nan'):.2f} (mean), its pre-tanh standard "
+              f"deviation {spread:.2f}")
+        print(f"| first kick to (x, x) | P(goal), then {args.continuation} | critic |")
         print("|---:|---:|---:|")
         for x in GRID:
             scored, values = [], []
@@ -149,7 +202,7 @@ def main(argv: list[str] | None = None) -> None:
                 obs, _ = env.reset(seed=s)
                 first = agent_parameters(agent, env, obs, x)
                 values.append(critic_value(agent, obs, first))
-                scored.append(play(agent, env, s, first)[0])
+                scored.append(play(agent, env, s, first, then)[0])
             print(f"| {x:g} | {np.mean(scored):.2f} | {np.mean(values):+.3f} |", flush=True)
         scored, values, xs = [], [], []
         for s in seeds:
@@ -158,7 +211,7 @@ def main(argv: list[str] | None = None) -> None:
             values.append(critic_value(agent, obs, first))
             xs.append(executed_kick(agent, env, agent.layout.action(
                 KICK, agent.layout.to_env(first))))
-            scored.append(play(agent, env, s, first)[0])
+            scored.append(play(agent, env, s, first, then)[0])
         print(f"| its own (x {np.mean(xs):.2f}, {np.min(xs):.2f}–{np.max(xs):.2f}) | "
               f"{np.mean(scored):.2f} | {np.mean(values):+.3f} |", flush=True)
         env.close()

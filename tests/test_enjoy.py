@@ -187,10 +187,13 @@ def test_goal_first_kick_forces_the_kick_it_names_and_prints_its_grid(tmp_path: 
             forced = agent.layout.action(0, agent.layout.to_env(
                 first_kick.agent_parameters(agent, env, obs, x)))
             assert first_kick.executed_kick(agent, env, forced) == pytest.approx(x, abs=1e-3)
-    out = subprocess.run(
-        [sys.executable, str(path), str(run), "--episodes", "4"],
-        capture_output=True, text=True, timeout=300, check=True,
-    ).stdout
-    assert "4 starts with y0 >= 10" in out
-    rows = [line for line in out.splitlines() if line.startswith("| ") and line[2].isdigit()]
-    assert [float(row.split("|")[1]) for row in rows] == list(first_kick.GRID)
+    for continuation in ("greedy", "exploring"):
+        out = subprocess.run(
+            [sys.executable, str(path), str(run), "--episodes", "4",
+             "--continuation", continuation],
+            capture_output=True, text=True, timeout=300, check=True,
+        ).stdout
+        assert "4 starts with y0 >= 10" in out and f"P(goal), then {continuation}" in out
+        rows = [line for line in out.splitlines() if line.startswith("| ") and line[2].isdigit()]
+        assert [float(row.split("|")[1]) for row in rows] == list(first_kick.GRID)
+        assert "| its own (x " in out
