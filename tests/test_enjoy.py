@@ -167,12 +167,11 @@ def test_goal_starts_splits_the_held_out_episodes_by_where_they_start(tmp_path: 
 
 
 @pytest.mark.slow
-def test_goal_first_kick_forces_the_kick_it_names_and_prints_its_grid(tmp_path: Path) -> None:
+def test_goal_first_kick_forces_the_kick_it_names_and_prints_its_grid(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
     """benchmarks/goal_first_kick.py: the parameters it forces execute a kick to exactly the
     x of its grid through the run's parameter prior, and it prints one row per x."""
-    import subprocess
-    import sys
-
     run = trained_run(tmp_path, "env=goal", "total_timesteps=300")  # the block: with a prior
     path = Path(__file__).resolve().parents[1] / "benchmarks" / "goal_first_kick.py"
     spec = importlib.util.spec_from_file_location("goal_first_kick", path)
@@ -188,11 +187,8 @@ def test_goal_first_kick_forces_the_kick_it_names_and_prints_its_grid(tmp_path: 
                 first_kick.agent_parameters(agent, env, obs, x)))
             assert first_kick.executed_kick(agent, env, forced) == pytest.approx(x, abs=1e-3)
     for continuation in ("greedy", "exploring"):
-        out = subprocess.run(
-            [sys.executable, str(path), str(run), "--episodes", "4",
-             "--continuation", continuation],
-            capture_output=True, text=True, timeout=300, check=True,
-        ).stdout
+        first_kick.main([str(run), "--episodes", "4", "--continuation", continuation])
+        out = capsys.readouterr().out
         assert "4 starts with y0 >= 10" in out and f"P(goal), then {continuation}" in out
         rows = [line for line in out.splitlines() if line.startswith("| ") and line[2].isdigit()]
         assert [float(row.split("|")[1]) for row in rows] == list(first_kick.GRID)
