@@ -4,9 +4,8 @@ In the parameter view the next observation is ``(s', k')``, with ``k'`` chosen b
 partner *as it explores* (its ε-greedy choice, and ``partner_epsilon``'s random ones). An
 off-policy critic that bootstraps from that observation learns the value of the exploring
 pair: a parameter that leads to a state where one more good decision scores is undervalued
-whenever random ``k'`` often spoil that decision. On Goal this is what stops the pair in the
-top band of starts: SAC's critic there prefers kicks to ``x ≈ 1``, while the greedy pair
-scores twice as often after a kick to ``x ≈ 3``.
+whenever random ``k'`` often spoil that decision (``SetUpShot`` in
+``tests/test_coordination.py``, where the exploring pair's value plays safe).
 
 With ``HybridPolicy(greedy_targets=True)`` the view still acts on the explored ``k'`` but
 stores, as each step's next observation, ``(s', k'_greedy)`` with the discrete partner's
