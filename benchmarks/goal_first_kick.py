@@ -113,13 +113,18 @@ def play(
     return bool(info["is_success"]), own_kick
 
 
-def own_kick(agent: Any, obs: np.ndarray) -> np.ndarray:
-    """The continuous agent's normalised parameters for a kick-to in ``obs`` (greedy)."""
+def kick_observation(agent: Any, obs: np.ndarray) -> np.ndarray:
+    """The continuous agent's observation of ``obs`` with a kick-to chosen, as it sees it."""
     from pamdp.hybrid.views import with_action
 
-    seen = agent._observation_for(
+    return agent._observation_for(
         "continuous", with_action(obs[None], np.array([KICK]), agent.layout.n_actions)
     )
+
+
+def own_kick(agent: Any, obs: np.ndarray) -> np.ndarray:
+    """The continuous agent's normalised parameters for a kick-to in ``obs`` (greedy)."""
+    seen = kick_observation(agent, obs)
     return np.asarray(agent.models["continuous"].predict(seen, deterministic=True)[0][0],
                       np.float64)
 
@@ -129,29 +134,22 @@ def kick_spread(agent: Any, obs: np.ndarray) -> float:
     spread of the kicks it tries there; NaN for other agents."""
     import torch
 
-    from pamdp.hybrid.views import with_action
-
     actor = getattr(agent.models["continuous"], "actor", None)
     if not hasattr(actor, "get_action_dist_params"):
         return float("nan")
-    seen = agent._observation_for(
-        "continuous", with_action(obs[None], np.array([KICK]), agent.layout.n_actions)
-    )
+    seen = kick_observation(agent, obs)
     with torch.no_grad():
         _, log_std, _ = actor.get_action_dist_params(torch.as_tensor(seen, dtype=torch.float32))
     return float(log_std[0, agent.layout.slices[KICK].start].exp())
 
 
 def critic_value(agent: Any, obs: np.ndarray, normalized: np.ndarray) -> float:
-    """The continuous agent's critic (min of its two Q-values) for ``normalized`` after k."""
+    """The continuous agent's critic for the kick-to parameters ``normalized`` in ``obs``: the
+    smallest of its Q-values, or TQC's truncated mean."""
     import torch
 
-    from pamdp.hybrid.views import with_action
-
     model = agent.models["continuous"]
-    seen = agent._observation_for(
-        "continuous", with_action(obs[None], np.array([KICK]), agent.layout.n_actions)
-    )
+    seen = kick_observation(agent, obs)
     with torch.no_grad():
         values = model.critic(torch.as_tensor(seen, dtype=torch.float32),
                               torch.as_tensor(normalized[None], dtype=torch.float32))
@@ -185,8 +183,9 @@ def main(argv: list[str] | None = None) -> None:
             if env.unwrapped.state_vector()[1] >= 10:
                 seeds.append(seed)
             seed += 1
-        then = greedy(agent) if args.continuation == "greedy" else exploring(agent)
-        own_play = [play(agent, env, s, None, greedy(agent)) for s in seeds]
+        as_evaluated = greedy(agent)
+        then = as_evaluated if args.continuation == "greedy" else exploring(agent)
+        own_play = [play(agent, env, s, None, as_evaluated) for s in seeds]
         kicks = [x for _, x in own_play if x is not None]
         spread = np.mean([kick_spread(agent, env.reset(seed=s)[0]) for s in seeds])
         print(f"\n{run_dir}: {len(seeds)} starts with y0 >= 10, P(goal) "

@@ -170,8 +170,7 @@ class SetUpShot(gym.Env):
     Then, set up, only action 2 scores (reward 1, ``is_success``); played safe, every action
     pays ``SAFE``. The greedy pair's best return is 1; a continuous agent that values the set-up
     under a discrete partner who picks at random 60 % of the time expects ``0.4 + 0.6 / 3 = 0.6``
-    from it and plays safe, as Goal's SAC kicks too short in the top band of starts
-    (docs/guide/coordination.md#greedy-targets-greedy_targets).
+    from it and plays safe (docs/guide/coordination.md#greedy-targets-greedy_targets).
     """
 
     SAFE = 0.75

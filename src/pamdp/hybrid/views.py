@@ -275,8 +275,10 @@ class ParameterView(PamdpToMdpView):
             return state
         return with_action(state, ks, self.live.layout.n_actions)
 
-    def _choose(self, state: np.ndarray) -> np.ndarray:
-        return np.asarray(self._ask_partner(state)).reshape(len(state)).astype(np.int64)
+    def _choose(self, state: np.ndarray, partner: Partner | None = None) -> np.ndarray:
+        """The ``k`` of each state, chosen by ``partner`` (default: :attr:`partner`)."""
+        ks = self._ask_partner(state) if partner is None else partner(state)
+        return np.asarray(ks).reshape(len(state)).astype(np.int64)
 
     def _pending_actions(self) -> np.ndarray:
         if self._pending is None or self._pending[0] != self.live.version:
@@ -288,15 +290,11 @@ class ParameterView(PamdpToMdpView):
 
     def experience(self, step: PamdpTransition) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """As :meth:`PamdpToMdpView.experience`; the next observation's ``k`` is the discrete
-        partner's choice in the next (or terminal) state, as in :meth:`step_wait`."""
+        partner's choice in the next (or terminal) state, as in :meth:`step_wait`, or
+        :attr:`target_partner`'s if it is set."""
         final = step.final_states()
-        choose = self._choose if self.target_partner is None else self._choose_target
         return (self.observe_with(step.states, step.ks), step.params,
-                self.observe_with(final, choose(final)))
-
-    def _choose_target(self, state: np.ndarray) -> np.ndarray:
-        ks = np.asarray(self.target_partner(state))  # type: ignore[misc]
-        return ks.reshape(len(state)).astype(np.int64)
+                self.observe_with(final, self._choose(final, self.target_partner)))
 
     def step_wait(self) -> VecEnvStepReturn:
         ks = self._pending_actions()
@@ -313,7 +311,8 @@ class ParameterView(PamdpToMdpView):
             final = np.array(state, copy=True)
             if ended:
                 final[ended] = terminal_states
-            for info, target in zip(infos, self.observe_with(final, self._choose_target(final))):
+            targets = self.observe_with(final, self._choose(final, self.target_partner))
+            for info, target in zip(infos, targets):
                 info[TARGET_OBSERVATION] = target
         return obs, rewards, dones, infos
 
