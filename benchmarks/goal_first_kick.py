@@ -1,19 +1,22 @@
-"""Goal's top band: the first kick a trained pair makes, what it is worth, and what its critic
-believes it is worth.
+"""Goal's edge bands: the first kick a trained pair makes, what it is worth, and what its
+critic believes it is worth.
 
-Episodes that start with the player at ``y0 >= 10`` (Goal-v0 starts at ``(0, y0)``, ``y0``
-uniform in ``[-15, 15]``) are where the DQN–SAC pair loses most (``benchmarks/goal_starts.py``).
-A kick-to aims at ``(x, x)`` (its second parameter has no effect, as in the original), so from
-there the only choice is ``x``. For each run's final model this script plays greedy episodes
-from such starts (reset seeds from ``--first-seed``, the first ``--episodes`` whose ``y0 >= 10``)
-and prints P(goal), the agent's own first kick and how much SAC varies it; then, for a grid of
-``x`` and for the kick the continuous agent would choose itself (whatever the discrete agent
-chose), P(goal) when the first action is that kick and the pair plays on greedily (or, with
-``--continuation exploring``, as the continuous agent's turns saw it at the end of training),
-beside the continuous agent's critic (the smallest of its Q-values, or TQC's truncated mean, in
-learning units: reward / 50) for that first kick, averaged over the same starts:
+Episodes that start with the player near an edge (Goal-v0 starts at ``(0, y0)``, ``y0`` uniform
+in ``[-15, 15]``) are where the DQN–SAC pair loses most (``benchmarks/goal_starts.py``). A
+kick-to aims at ``(x, x)`` (its second parameter has no effect, as in the original), so the only
+choice of a kick is ``x``. For each run's final model this script plays greedy episodes from
+starts in a band of ``y0`` (``--band``, default ``10 15``: reset seeds from ``--first-seed``, the
+first ``--episodes`` whose ``y0`` falls in it) and prints P(goal), the agent's own first kick,
+how much SAC varies it and how many kicks its plays make before they shoot; then, for a grid
+of ``x`` (``--grid``) and for the kick the continuous agent would choose itself (whatever the
+discrete agent chose), P(goal) when the first action is that kick and the pair plays on
+greedily (or, with ``--continuation exploring``, as the continuous agent's turns saw it at the
+end of training), beside the continuous agent's critic (the smallest of its Q-values, or TQC's
+truncated mean, in learning units: reward / 50) for that first kick, averaged over the same
+starts:
 
     python benchmarks/goal_first_kick.py runs/verify-block/Goal-v0/hybrid-dqn-sac/seed38*
+    python benchmarks/goal_first_kick.py RUN --band -15 -10 --grid 2 4 6 8 10 12 14
 """
 
 from __future__ import annotations
@@ -94,23 +97,38 @@ def exploring(agent: Any, seed: int = 0) -> Any:
 
 def play(
     agent: Any, env: Any, seed: int, first: np.ndarray | None, then: Any
-) -> tuple[bool, float | None]:
+) -> tuple[bool, float | None, int]:
     """One episode from reset ``seed`` played by ``then`` (:func:`greedy` or
     :func:`exploring`); ``first``: normalised parameters of a kick-to that replaces the first
-    action. Returns whether it scored and the ``x`` of the agent's own greedy first action if
-    that is a kick (else ``None``)."""
+    action. Returns whether it scored, the ``x`` of the agent's own greedy first action if
+    that is a kick (else ``None``), and how many kicks came before the episode's first shot
+    (or its end)."""
     layout = agent.layout
     obs, _ = env.reset(seed=seed)
     own = agent.predict(obs, deterministic=True)[0]
     own_kick = executed_kick(agent, env, own) if int(own[0]) == KICK else None
     action = own if first is None else layout.action(KICK, layout.to_env(first))
-    done, info = False, {}
+    done, info, kicks, shot = False, {}, 0, False
     while not done:
+        shot = shot or int(action[0]) != KICK
+        kicks += not shot
         obs, _, terminated, truncated, info = env.step(action)
         done = terminated or truncated
         if not done:
             action = then(obs)
-    return bool(info["is_success"]), own_kick
+    return bool(info["is_success"]), own_kick, kicks
+
+
+def plays(episodes: list[tuple[bool, float | None, int]]) -> str:
+    """How many of ``episodes`` (of :func:`play`) made 0, 1, 2 and 3 or more kicks before their
+    first shot, and how many of those scored."""
+    groups = [("a shot at once", lambda n: n == 0), ("one kick", lambda n: n == 1),
+              ("two kicks", lambda n: n == 2), ("three or more", lambda n: n >= 3)]
+    counts = []
+    for name, member in groups:
+        scored = [goal for goal, _, kicks in episodes if member(kicks)]
+        counts.append(f"{name} {len(scored)} ({sum(scored)} scored)")
+    return ", ".join(counts)
 
 
 def kick_observation(agent: Any, obs: np.ndarray) -> np.ndarray:
@@ -169,10 +187,18 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("run_dirs", nargs="+", type=Path)
     parser.add_argument("--episodes", type=int, default=100)
     parser.add_argument("--first-seed", type=int, default=3_000_000)
+    parser.add_argument("--band", nargs=2, type=float, default=(10.0, 15.0),
+                        metavar=("LOW", "HIGH"), help="starts with LOW <= y0 < HIGH")
+    parser.add_argument("--grid", nargs="+", type=float, default=list(GRID),
+                        help="the x of the forced first kicks")
     parser.add_argument("--continuation", choices=("greedy", "exploring"), default="greedy",
                         help="how the pair plays on after the first kick (default: greedy, as "
                              "evaluated; exploring: as the continuous agent's turns see it)")
     args = parser.parse_args(argv)
+    low, high = args.band
+    if not low < high:
+        parser.error(f"--band needs LOW < HIGH, got {low:g} {high:g}")
+    band = f"{low:g} <= y0 < {high:g}"
     torch.set_num_threads(1)
     for run_dir in args.run_dirs:
         cfg, _, agent = load_agent(run_dir, "final")
@@ -180,22 +206,23 @@ def main(argv: list[str] | None = None) -> None:
         seeds, seed = [], args.first_seed
         while len(seeds) < args.episodes:
             env.reset(seed=seed)
-            if env.unwrapped.state_vector()[1] >= 10:
+            if low <= env.unwrapped.state_vector()[1] < high:
                 seeds.append(seed)
             seed += 1
         as_evaluated = greedy(agent)
         then = as_evaluated if args.continuation == "greedy" else exploring(agent)
         own_play = [play(agent, env, s, None, as_evaluated) for s in seeds]
-        kicks = [x for _, x in own_play if x is not None]
+        kicks = [x for _, x, _ in own_play if x is not None]
         spread = np.mean([kick_spread(agent, env.reset(seed=s)[0]) for s in seeds])
-        print(f"\n{run_dir}: {len(seeds)} starts with y0 >= 10, P(goal) "
-              f"{np.mean([scored for scored, _ in own_play]):.2f}, shoots first "
+        print(f"\n{run_dir}: {len(seeds)} starts with {band}, P(goal) "
+              f"{np.mean([scored for scored, _, _ in own_play]):.2f}, shoots first "
               f"{1 - len(kicks) / len(seeds):.0%}, first kick x "
               f"{np.mean(kicks) if kicks else float('nan'):.2f} (mean), its pre-tanh standard "
               f"deviation {spread:.2f}")
+        print(f"Kicks before the first shot: {plays(own_play)}")
         print(f"| first kick to (x, x) | P(goal), then {args.continuation} | critic |")
         print("|---:|---:|---:|")
-        for x in GRID:
+        for x in args.grid:
             scored, values = [], []
             for s in seeds:
                 obs, _ = env.reset(seed=s)

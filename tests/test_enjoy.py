@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import importlib.util
+import re
 from pathlib import Path
 
 import numpy as np
@@ -189,7 +190,18 @@ def test_goal_first_kick_forces_the_kick_it_names_and_prints_its_grid(
     for continuation in ("greedy", "exploring"):
         first_kick.main([str(run), "--episodes", "4", "--continuation", continuation])
         out = capsys.readouterr().out
-        assert "4 starts with y0 >= 10" in out and f"P(goal), then {continuation}" in out
+        assert "4 starts with 10 <= y0 < 15" in out and f"P(goal), then {continuation}" in out
         rows = [line for line in out.splitlines() if line.startswith("| ") and line[2].isdigit()]
         assert [float(row.split("|")[1]) for row in rows] == list(first_kick.GRID)
         assert "| its own (x " in out
+    first_kick.main([str(run), "--episodes", "3", "--band", "-15", "-10", "--grid", "2", "8"])
+    out = capsys.readouterr().out
+    assert "3 starts with -15 <= y0 < -10" in out
+    counts = re.search(r"a shot at once (\d+) .*one kick (\d+) .*two kicks (\d+) "
+                       r".*three or more (\d+) ", out)
+    assert counts is not None and sum(map(int, counts.groups())) == 3
+    rows = [line for line in out.splitlines() if line.startswith("| ") and line[2].isdigit()]
+    assert [float(row.split("|")[1]) for row in rows] == [2.0, 8.0]
+    with pytest.raises(SystemExit):
+        first_kick.main([str(run), "--band", "5", "-5"])
+    assert "--band needs LOW < HIGH" in capsys.readouterr().err
