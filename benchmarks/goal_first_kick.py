@@ -122,11 +122,9 @@ def play(
 def plays(episodes: list[tuple[bool, float | None, int]]) -> str:
     """How many of ``episodes`` (of :func:`play`) made 0, 1, 2 and 3 or more kicks before their
     first shot, and how many of those scored."""
-    groups = [("a shot at once", lambda n: n == 0), ("one kick", lambda n: n == 1),
-              ("two kicks", lambda n: n == 2), ("three or more", lambda n: n >= 3)]
     counts = []
-    for name, member in groups:
-        scored = [goal for goal, _, kicks in episodes if member(kicks)]
+    for n, name in enumerate(("a shot at once", "one kick", "two kicks", "three or more")):
+        scored = [goal for goal, _, kicks in episodes if min(kicks, 3) == n]
         counts.append(f"{name} {len(scored)} ({sum(scored)} scored)")
     return ", ".join(counts)
 
@@ -181,6 +179,7 @@ def critic_value(agent: Any, obs: np.ndarray, normalized: np.ndarray) -> float:
 def main(argv: list[str] | None = None) -> None:
     import torch
 
+    from pamdp.envs.goal import HALF_PITCH_WIDTH
     from pamdp.experiments.enjoy import load_agent, make_env
 
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
@@ -196,8 +195,9 @@ def main(argv: list[str] | None = None) -> None:
                              "evaluated; exploring: as the continuous agent's turns see it)")
     args = parser.parse_args(argv)
     low, high = args.band
-    if not low < high:
-        parser.error(f"--band needs LOW < HIGH, got {low:g} {high:g}")
+    if not -HALF_PITCH_WIDTH <= low < high <= HALF_PITCH_WIDTH:
+        parser.error(f"--band needs -{HALF_PITCH_WIDTH:g} <= LOW < HIGH <= {HALF_PITCH_WIDTH:g} "
+                     f"(where Goal-v0 starts), got {low:g} {high:g}")
     band = f"{low:g} <= y0 < {high:g}"
     torch.set_num_threads(1)
     for run_dir in args.run_dirs:

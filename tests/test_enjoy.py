@@ -202,6 +202,7 @@ def test_goal_first_kick_forces_the_kick_it_names_and_prints_its_grid(
     assert counts is not None and sum(map(int, counts.groups())) == 3
     rows = [line for line in out.splitlines() if line.startswith("| ") and line[2].isdigit()]
     assert [float(row.split("|")[1]) for row in rows] == [2.0, 8.0]
-    with pytest.raises(SystemExit):
-        first_kick.main([str(run), "--band", "5", "-5"])
-    assert "--band needs LOW < HIGH" in capsys.readouterr().err
+    for band in (["5", "-5"], ["20", "30"]):
+        with pytest.raises(SystemExit):
+            first_kick.main([str(run), "--band", *band])
+        assert "--band needs -15 <= LOW < HIGH <= 15" in capsys.readouterr().err
