@@ -27,6 +27,8 @@ from typing import Any
 
 import numpy as np
 
+from goal_plays import band_seeds
+
 GRID = (0.5, 1.0, 2.0, 3.0, 4.0, 5.0, 6.0)
 KICK = 0
 
@@ -203,12 +205,7 @@ def main(argv: list[str] | None = None) -> None:
     for run_dir in args.run_dirs:
         cfg, _, agent = load_agent(run_dir, "final")
         env = make_env(cfg, None)
-        seeds, seed = [], args.first_seed
-        while len(seeds) < args.episodes:
-            env.reset(seed=seed)
-            if low <= env.unwrapped.state_vector()[1] < high:
-                seeds.append(seed)
-            seed += 1
+        seeds = band_seeds(low, high, args.episodes, args.first_seed)
         as_evaluated = greedy(agent)
         then = as_evaluated if args.continuation == "greedy" else exploring(agent)
         own_play = [play(agent, env, s, None, as_evaluated) for s in seeds]

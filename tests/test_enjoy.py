@@ -169,12 +169,13 @@ def test_goal_starts_splits_the_held_out_episodes_by_where_they_start(tmp_path: 
 
 @pytest.mark.slow
 def test_goal_first_kick_forces_the_kick_it_names_and_prints_its_grid(
-    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch
 ) -> None:
     """benchmarks/goal_first_kick.py: the parameters it forces execute a kick to exactly the
     x of its grid through the run's parameter prior, and it prints one row per x."""
     run = trained_run(tmp_path, "env=goal", "total_timesteps=300")  # the block: with a prior
     path = Path(__file__).resolve().parents[1] / "benchmarks" / "goal_first_kick.py"
+    monkeypatch.syspath_prepend(str(path.parent))  # as when run: it imports goal_plays
     spec = importlib.util.spec_from_file_location("goal_first_kick", path)
     first_kick = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(first_kick)
