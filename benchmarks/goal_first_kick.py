@@ -27,6 +27,7 @@ from typing import Any
 
 import numpy as np
 
+from critic_opinion import critic_values
 from goal_plays import band_seeds
 
 GRID = (0.5, 1.0, 2.0, 3.0, 4.0, 5.0, 6.0)
@@ -164,18 +165,8 @@ def kick_spread(agent: Any, obs: np.ndarray) -> float:
 def critic_value(agent: Any, obs: np.ndarray, normalized: np.ndarray) -> float:
     """The continuous agent's critic for the kick-to parameters ``normalized`` in ``obs``: the
     smallest of its Q-values, or TQC's truncated mean."""
-    import torch
-
-    model = agent.models["continuous"]
-    seen = kick_observation(agent, obs)
-    with torch.no_grad():
-        values = model.critic(torch.as_tensor(seen, dtype=torch.float32),
-                              torch.as_tensor(normalized[None], dtype=torch.float32))
-    if isinstance(values, torch.Tensor):  # TQC: (1, critics, quantiles); its truncated mean
-        pooled = torch.sort(values.reshape(-1)).values
-        return float(pooled[: len(pooled) - model.top_quantiles_to_drop_per_net
-                            * values.shape[1]].mean())
-    return float(torch.min(torch.cat(values, dim=1)))
+    return float(critic_values(agent.models["continuous"], kick_observation(agent, obs),
+                               normalized[None])[0])
 
 
 def main(argv: list[str] | None = None) -> None:

@@ -5,13 +5,16 @@ from __future__ import annotations
 import importlib.util
 import re
 from pathlib import Path
+from types import ModuleType
 
 import numpy as np
 import pytest
 from omegaconf import OmegaConf
 
 from helpers import pamdp_cli
+from pamdp import HybridPolicy
 from pamdp.experiments import enjoy
+from pamdp.hybrid.views import with_action
 
 
 def trained_run(root: Path, *overrides: str) -> Path:
@@ -167,6 +170,15 @@ def test_goal_starts_splits_the_held_out_episodes_by_where_they_start(tmp_path: 
     assert len(cells) == 8 and "—" not in cells  # six bands of y0, each with episodes
 
 
+def _benchmark(name: str, monkeypatch: pytest.MonkeyPatch) -> ModuleType:
+    path = Path(__file__).resolve().parents[1] / "benchmarks" / f"{name}.py"
+    monkeypatch.syspath_prepend(str(path.parent))  # as when run: it imports its siblings
+    spec = importlib.util.spec_from_file_location(name, path)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
 @pytest.mark.slow
 def test_goal_first_kick_forces_the_kick_it_names_and_prints_its_grid(
     tmp_path: Path, capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch
@@ -174,11 +186,7 @@ def test_goal_first_kick_forces_the_kick_it_names_and_prints_its_grid(
     """benchmarks/goal_first_kick.py: the parameters it forces execute a kick to exactly the
     x of its grid through the run's parameter prior, and it prints one row per x."""
     run = trained_run(tmp_path, "env=goal", "total_timesteps=300")  # the block: with a prior
-    path = Path(__file__).resolve().parents[1] / "benchmarks" / "goal_first_kick.py"
-    monkeypatch.syspath_prepend(str(path.parent))  # as when run: it imports goal_plays
-    spec = importlib.util.spec_from_file_location("goal_first_kick", path)
-    first_kick = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(first_kick)
+    first_kick = _benchmark("goal_first_kick", monkeypatch)
     cfg, _, agent = enjoy.load_agent(run, "final")
     env = enjoy.make_env(cfg, None)
     assert first_kick.prior_layer(env) is not None
@@ -207,3 +215,58 @@ def test_goal_first_kick_forces_the_kick_it_names_and_prints_its_grid(
         with pytest.raises(SystemExit):
             first_kick.main([str(run), "--band", *band])
         assert "--band needs -15 <= LOW < HIGH <= 15" in capsys.readouterr().err
+
+
+@pytest.mark.slow
+def test_critic_opinion_plays_what_the_critic_values_most(
+    bandit_run: Path, capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """benchmarks/critic_opinion.py: the critic's choice is the k its values rank first, the
+    critic's parameters the candidate they rank first, and the rows repeat exactly."""
+    opinion = _benchmark("critic_opinion", monkeypatch)
+    agent, env = opinion.load_pair(bandit_run, "final")
+    assert opinion.has_opinion(agent)
+    obs, _ = env.reset(seed=0)
+    trained = agent.predict(obs, deterministic=True)[0]
+    n_actions = agent.layout.n_actions
+    for preferred in range(n_actions):
+        monkeypatch.setattr(opinion, "critic_values",
+                            lambda model, seen, normalized, p=preferred: -np.abs(
+                                np.arange(len(seen)) - p).astype(float))
+        k, parameters = opinion.act(agent, obs, "critic's choice", 4)
+        assert k == preferred
+        # with it, the actor's greedy parameters for k
+        seen = agent._observation_for("continuous", with_action(obs[None], np.array([k]),
+                                                                n_actions))
+        greedy = agent.models["continuous"].predict(seen, deterministic=True)[0]
+        greedy = agent.layout.to_env(greedy)[0]
+        assert np.allclose(np.concatenate(parameters), np.concatenate(
+            agent.layout.action(k, greedy)[1]), atol=1e-5)
+    # the first candidate is the actor's mean: ranked first, it is what predict plays
+    monkeypatch.setattr(opinion, "critic_values",
+                        lambda model, seen, normalized: -np.arange(len(seen), dtype=float))
+    k, parameters = opinion.act(agent, obs, "critic's parameters", 4)
+    assert k == trained[0]
+    assert np.allclose(np.concatenate(parameters), np.concatenate(trained[1]), atol=1e-5)
+    # ranked last, a draw of the policy: other parameters (it samples)
+    monkeypatch.setattr(opinion, "critic_values",
+                        lambda model, seen, normalized: np.arange(len(seen), dtype=float))
+    k, parameters = opinion.act(agent, obs, "critic's parameters", 4)
+    assert k == trained[0]
+    assert not np.allclose(np.concatenate(parameters), np.concatenate(trained[1]))
+    monkeypatch.undo()
+
+    opinion = _benchmark("critic_opinion", monkeypatch)
+    for _ in range(2):
+        opinion.main([str(bandit_run), "--episodes", "3", "--samples", "2"])
+    first, second = (out.splitlines() for out in
+                     capsys.readouterr().out.split("Success over ")[1:])
+    assert first == second and first[-1].startswith(f"| {bandit_run} | ")
+    assert len(first[-1].strip("|").split("|")) == 2 + len(opinion.WAYS)
+    with pytest.raises(SystemExit):
+        opinion.main([str(bandit_run), "--samples", "0"])
+    assert "--samples must be at least 1, got 0" in capsys.readouterr().err
+    for continuous, include_action in (("td3", True), ("sac", False)):  # no opinion to ask
+        pair = HybridPolicy("PamdpBandit-v0", "dqn", continuous, include_action=include_action)
+        assert not opinion.has_opinion(pair)
+        pair.close()
