@@ -24,7 +24,6 @@ continuous agent has no such critic, or whose critic does not see ``k``
 
 from __future__ import annotations
 
-import argparse
 import json
 import sys
 from pathlib import Path
@@ -32,7 +31,7 @@ from typing import Any
 
 import numpy as np
 
-from greedy_gap import load_pair
+from greedy_gap import load_pair, pair_parser, pair_runs, success_rate
 
 WAYS = ("as trained", "critic's choice", "critic's parameters")
 
@@ -101,34 +100,19 @@ def success_rates(run_dir: Path, model: str, episodes: int, first_seed: int,
 
     agent, env = load_pair(run_dir, model)
     torch.manual_seed(first_seed)  # the actor's draws: the same figures every time
-    rates = []
     try:
         if not has_opinion(agent):
             raise LookupError(f"{type(agent.models['continuous']).__name__} has no critic of "
                               "(s, k, parameters) and sampling actor")
-        for way in WAYS:
-            successes = []
-            for episode in range(episodes):
-                obs, info = env.reset(seed=first_seed + episode)
-                done = False
-                while not done:
-                    obs, _, terminated, truncated, info = env.step(act(agent, obs, way, samples))
-                    done = terminated or truncated
-                successes.append(bool(info.get("is_success", False)))
-            rates.append(float(np.mean(successes)))
+        return [success_rate(env, lambda obs, way=way: act(agent, obs, way, samples), episodes,
+                             first_seed) for way in WAYS]
     finally:
         env.close()
-    return rates
 
 
 def main(argv: list[str] | None = None) -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("run_dirs", nargs="+", type=Path)
-    parser.add_argument("--model", default="final", choices=["final", "best"])
-    parser.add_argument("--episodes", type=int, default=1000)
-    parser.add_argument("--first-seed", type=int, default=1_000_000)
+    parser = pair_parser(__doc__.splitlines()[0], 1000, 1_000_000)
     parser.add_argument("--samples", type=int, default=16)
-    parser.add_argument("--json", type=Path, default=None)
     args = parser.parse_args(argv)
     if args.samples < 1:
         parser.error(f"--samples must be at least 1, got {args.samples}")
@@ -137,11 +121,7 @@ def main(argv: list[str] | None = None) -> None:
     print("| run | seed | " + " | ".join(WAYS) + " |")
     print("|---|---:|" + "---:|" * len(WAYS))
     rows = []
-    for run_dir in args.run_dirs:
-        summary = json.loads((run_dir / "summary.json").read_text())
-        if summary.get("discrete") is None:
-            print(f"{run_dir}: not a pair ({summary.get('algo')}), skipped", file=sys.stderr)
-            continue
+    for run_dir, summary in pair_runs(args.run_dirs):
         try:
             rates = success_rates(run_dir, args.model, args.episodes, args.first_seed,
                                   args.samples)

@@ -17,6 +17,7 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+from collections.abc import Callable, Iterator
 from pathlib import Path
 from typing import Any
 
@@ -53,43 +54,58 @@ def act(agent: Any, obs: np.ndarray, greedy_choice: bool, greedy_parameters: boo
     return agent.layout.action(int(k[0]), parameters[0])
 
 
+def success_rate(env: Any, policy: Callable[[np.ndarray], Any], episodes: int,
+                 first_seed: int) -> float:
+    """The success rate of ``policy`` (an observation to a PAMDP action) in ``env`` over
+    ``episodes`` episodes reset from ``first_seed``, ``first_seed + 1``, ..."""
+    successes = []
+    for episode in range(episodes):
+        obs, info = env.reset(seed=first_seed + episode)
+        done = False
+        while not done:
+            obs, _, terminated, truncated, info = env.step(policy(obs))
+            done = terminated or truncated
+        successes.append(bool(info.get("is_success", False)))
+    return float(np.mean(successes))
+
+
 def success_rates(run_dir: Path, model: str, episodes: int, first_seed: int) -> list[float]:
     agent, env = load_pair(run_dir, model)
-    rates = []
     try:
-        for greedy_choice, greedy_parameters in WAYS:
-            successes = []
-            for episode in range(episodes):
-                obs, info = env.reset(seed=first_seed + episode)
-                done = False
-                while not done:
-                    obs, _, terminated, truncated, info = env.step(
-                        act(agent, obs, greedy_choice, greedy_parameters))
-                    done = terminated or truncated
-                successes.append(bool(info.get("is_success", False)))
-            rates.append(float(np.mean(successes)))
+        return [success_rate(env, lambda obs, c=c, p=p: act(agent, obs, c, p), episodes,
+                             first_seed) for c, p in WAYS]
     finally:
         env.close()
-    return rates
 
 
-def main(argv: list[str] | None = None) -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+def pair_parser(description: str, episodes: int, first_seed: int) -> argparse.ArgumentParser:
+    """The command line of a script that plays the pairs of run directories."""
+    parser = argparse.ArgumentParser(description=description)
     parser.add_argument("run_dirs", nargs="+", type=Path)
     parser.add_argument("--model", default="final", choices=["final", "best"])
-    parser.add_argument("--episodes", type=int, default=200)
-    parser.add_argument("--first-seed", type=int, default=3_000_000)
+    parser.add_argument("--episodes", type=int, default=episodes)
+    parser.add_argument("--first-seed", type=int, default=first_seed)
     parser.add_argument("--json", type=Path, default=None)
-    args = parser.parse_args(argv)
-    print(f"Success over {args.episodes} episodes from seed {args.first_seed}, {args.model} model")
-    print("| run | seed | both greedy | choice sampled | parameters sampled | both sampled |")
-    print("|---|---:|---:|---:|---:|---:|")
-    rows = []
-    for run_dir in args.run_dirs:
+    return parser
+
+
+def pair_runs(run_dirs: list[Path]) -> Iterator[tuple[Path, dict[str, Any]]]:
+    """Each run directory of a pair with its summary; other runs are skipped, with a word."""
+    for run_dir in run_dirs:
         summary = json.loads((run_dir / "summary.json").read_text())
         if summary.get("discrete") is None:
             print(f"{run_dir}: not a pair ({summary.get('algo')}), skipped", file=sys.stderr)
             continue
+        yield run_dir, summary
+
+
+def main(argv: list[str] | None = None) -> None:
+    args = pair_parser(__doc__.splitlines()[0], 200, 3_000_000).parse_args(argv)
+    print(f"Success over {args.episodes} episodes from seed {args.first_seed}, {args.model} model")
+    print("| run | seed | both greedy | choice sampled | parameters sampled | both sampled |")
+    print("|---|---:|---:|---:|---:|---:|")
+    rows = []
+    for run_dir, summary in pair_runs(args.run_dirs):
         rates = success_rates(run_dir, args.model, args.episodes, args.first_seed)
         rows.append({"run_dir": str(run_dir), "seed": summary["seed"],
                      **{f"choice_{'greedy' if c else 'sampled'}_parameters_"
