@@ -254,9 +254,8 @@ def test_critic_opinion_plays_what_the_critic_values_most(
     k, parameters = opinion.act(agent, obs, "critic's parameters", 4)
     assert k == trained[0]
     assert not np.allclose(np.concatenate(parameters), np.concatenate(trained[1]))
-    monkeypatch.undo()
+    monkeypatch.undo()  # the module's own critic_values again
 
-    opinion = _benchmark("critic_opinion", monkeypatch)
     for _ in range(2):
         opinion.main([str(bandit_run), "--episodes", "3", "--samples", "2"])
     first, second = (out.splitlines() for out in
