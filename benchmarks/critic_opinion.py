@@ -64,16 +64,12 @@ def act(agent: Any, obs: np.ndarray, way: str, samples: int) -> Any:
     """One greedy PAMDP action of ``agent`` in ``obs``, played ``way`` (one of :data:`WAYS`)."""
     import torch
 
-    from pamdp.hybrid.views import with_action
-
     if way == WAYS[0]:
         return agent.predict(obs, deterministic=True)[0]
     batch, _ = agent._observation_batch(obs)
     model, n_actions = agent.models["continuous"], agent.layout.n_actions
     if way == WAYS[1]:
-        ks = np.arange(n_actions)
-        seen = agent._observation_for("continuous",
-                                      with_action(np.repeat(batch, n_actions, 0), ks, n_actions))
+        seen = agent._parameter_observation(np.repeat(batch, n_actions, 0), np.arange(n_actions))
         means = model.policy.scale_action(model.predict(seen, deterministic=True)[0])
         k = int(np.argmax(critic_values(model, seen, means)))
         normalized = means[k]
@@ -81,7 +77,7 @@ def act(agent: Any, obs: np.ndarray, way: str, samples: int) -> Any:
         discrete = agent.models["discrete"].predict(agent._observation_for("discrete", batch),
                                                     deterministic=True)
         k = int(np.asarray(discrete[0]).reshape(-1)[0])
-        seen = agent._observation_for("continuous", with_action(batch, np.array([k]), n_actions))
+        seen = agent._parameter_observation(batch, np.array([k]))
         mean = model.policy.scale_action(model.predict(seen, deterministic=True)[0])
         with torch.no_grad():
             drawn = model.actor(torch.as_tensor(np.repeat(seen, samples, 0), dtype=torch.float32),

@@ -80,8 +80,6 @@ def exploring(agent: Any, seed: int = 0) -> Any:
     """The pair as the continuous agent's turns see it at the end of training: the discrete
     agent's own exploration (DQN's final ε), the run's ``partner_epsilon`` at the end, and the
     continuous agent sampling its parameters."""
-    from pamdp.hybrid.views import with_action
-
     discrete, continuous = agent.models["discrete"], agent.models["continuous"]
     epsilon, layout, rng = agent._partner_epsilon(0.0), agent.layout, np.random.default_rng(seed)
 
@@ -90,9 +88,8 @@ def exploring(agent: Any, seed: int = 0) -> Any:
         k = int(np.asarray(discrete.predict(seen, deterministic=False)[0]).reshape(-1)[0])
         if rng.random() < epsilon:
             k = int(rng.integers(layout.n_actions))
-        enhanced = agent._observation_for(
-            "continuous", with_action(obs[None], np.array([k]), layout.n_actions))
-        params = np.asarray(continuous.predict(enhanced, deterministic=False)[0])[0]
+        seen = agent._parameter_observation(obs[None], np.array([k]))
+        params = np.asarray(continuous.predict(seen, deterministic=False)[0])[0]
         return layout.action(k, layout.to_env(params))
 
     return act
@@ -134,11 +131,7 @@ def plays(episodes: list[tuple[bool, float | None, int]]) -> str:
 
 def kick_observation(agent: Any, obs: np.ndarray) -> np.ndarray:
     """The continuous agent's observation of ``obs`` with a kick-to chosen, as it sees it."""
-    from pamdp.hybrid.views import with_action
-
-    return agent._observation_for(
-        "continuous", with_action(obs[None], np.array([KICK]), agent.layout.n_actions)
-    )
+    return agent._parameter_observation(obs[None], np.array([KICK]))
 
 
 def own_kick(agent: Any, obs: np.ndarray) -> np.ndarray:

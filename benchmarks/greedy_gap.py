@@ -41,14 +41,11 @@ def load_pair(run_dir: Path, model: str) -> tuple[Any, Any]:
 def act(agent: Any, obs: np.ndarray, greedy_choice: bool, greedy_parameters: bool) -> Any:
     """One PAMDP action of ``agent``, each half greedy or sampled (as :meth:`predict` does with
     one flag for both)."""
-    from pamdp.hybrid.views import with_action
-
     batch, _ = agent._observation_batch(obs)
     discrete = agent.models["discrete"].predict(agent._observation_for("discrete", batch),
                                                 deterministic=greedy_choice)
     k = np.asarray(discrete[0]).reshape(1).astype(np.int64)
-    seen = with_action(batch, k, agent.layout.n_actions) if agent.include_action else batch
-    normalized = agent.models["continuous"].predict(agent._observation_for("continuous", seen),
+    normalized = agent.models["continuous"].predict(agent._parameter_observation(batch, k),
                                                     deterministic=greedy_parameters)
     parameters = agent.layout.to_env(np.asarray(normalized[0]).reshape(1, -1))
     return agent.layout.action(int(k[0]), parameters[0])

@@ -284,6 +284,12 @@ class HybridPolicy(PamdpAgent):
             return obs
         return normalize_observation(obs, self.statistics[role].obs, self.normalize)
 
+    def _parameter_observation(self, batch: np.ndarray, ks: np.ndarray) -> np.ndarray:
+        """What the continuous agent sees of states ``batch`` once ``ks`` are chosen: each state
+        with its choice appended (if ``include_action``), as :meth:`_observation_for` gives it."""
+        seen = with_action(batch, ks, self.layout.n_actions) if self.include_action else batch
+        return self._observation_for("continuous", seen)
+
     def _connect_models(self) -> None:
         discrete, continuous = self.models["discrete"], self.models["continuous"]
         greedy_discrete = self.partner_exploration == "none"
@@ -485,10 +491,7 @@ class HybridPolicy(PamdpAgent):
         discrete = self.models["discrete"].predict(discrete_obs, deterministic=deterministic)
         ks = np.asarray(discrete[0])
         ks = ks.reshape(len(batch)).astype(np.int64)
-        parameter_obs = self._observation_for(
-            "continuous",
-            with_action(batch, ks, self.layout.n_actions) if self.include_action else batch,
-        )
+        parameter_obs = self._parameter_observation(batch, ks)
         normalized = self.models["continuous"].predict(parameter_obs, deterministic=deterministic)
         env_params = self.layout.to_env(np.asarray(normalized[0]).reshape(len(batch), -1))
         for k, p in zip(ks, env_params):
