@@ -453,3 +453,38 @@ def test_an_annealed_schedule_holds_then_decays_over_the_last_fraction_of_learn(
 def test_a_malformed_annealed_schedule_is_refused(value):
     with pytest.raises(ValueError, match=r"learning_rate='anneal_.*'anneal_<start>_<fraction>'"):
         sb3_arguments({"learning_rate": value})
+
+
+def test_action_noise_written_normal_sigma_reaches_the_collected_actions_and_the_checkpoint(
+    tmp_path,
+):
+    def agent(noise):
+        extra = {"action_noise": noise} if noise else {}
+        continuous = sb3_arguments({"learning_starts": 0, **extra})
+        policy = pamdp.HybridPolicy("PamdpBandit-v0", discrete="dqn",
+                                    continuous=("sac", continuous), turn_steps=32, seed=0)
+        return policy.learn(64)  # built and trained in turn: they share the global generators
+
+    noisy, plain, again = agent("normal_0.3"), agent(None), agent(None)
+    noise = noisy.continuous_model.action_noise
+    shape = noisy.continuous_model.action_space.shape
+    assert np.array_equal(noise._sigma, np.full(shape, 0.3)) and not noise._mu.any()
+    first = [m.continuous_model.replay_buffer.actions[0] for m in (noisy, plain, again)]
+    assert np.array_equal(first[1], first[2])  # same seed, same first action ...
+    assert not np.allclose(first[0], first[1])  # ... unless noise was added to it
+    noisy.save(tmp_path / "noisy.zip")
+    loaded = pamdp.HybridPolicy.load(tmp_path / "noisy.zip")
+    assert np.array_equal(loaded.continuous_model.action_noise._sigma, noise._sigma)
+
+
+@pytest.mark.parametrize("value", ["normal", "normal_-0.1", "normal_x", "ou_0.1", "normal_nan"])
+def test_malformed_action_noise_is_refused(value):
+    with pytest.raises(ValueError, match=r"action_noise='.*'normal_<sigma>'"):
+        pamdp.HybridPolicy("PamdpBandit-v0", continuous=("sac", {"action_noise": value}))
+
+
+def test_action_noise_is_refused_for_agents_that_cannot_take_it():
+    with pytest.raises(ValueError, match="discrete agent DQN got action_noise"):
+        pamdp.HybridPolicy("PamdpBandit-v0", discrete=("dqn", {"action_noise": "normal_0.1"}))
+    with pytest.raises(ValueError, match="continuous agent PPO got action_noise"):
+        pamdp.HybridPolicy("PamdpBandit-v0", continuous=("ppo", {"action_noise": "normal_0.1"}))

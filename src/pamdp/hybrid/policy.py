@@ -57,6 +57,7 @@ from pamdp.hybrid.views import (
     make_views,
     with_action,
 )
+from pamdp.presets import action_noise
 from pamdp.save_util import (
     LAYOUT_SCHEMA,
     CheckpointFormat,
@@ -779,6 +780,15 @@ def _build_model(
                 "'auto' / 'auto_<start>' for SAC's learned coefficient."
             )
         kwargs["ent_coef"] = float(schedule(1.0))
+    noise = kwargs.get("action_noise")
+    if isinstance(noise, str):
+        continuous = isinstance(view.action_space, gym.spaces.Box)
+        if not (issubclass(cls, OffPolicyAlgorithm) and continuous):
+            raise ValueError(
+                f"The {role} agent {cls.__name__} got action_noise={noise!r}; only off-policy "
+                "agents with a continuous action space (SAC, TD3, DDPG, TQC) take action noise."
+            )
+        kwargs["action_noise"] = action_noise("action_noise", noise, view.action_space.shape)
     try:
         model = cls(policy, view, seed=seed, device=device, **kwargs)
     except AssertionError as e:  # SB3 checks its arguments with assert
