@@ -130,6 +130,11 @@ def test_search_space_gives_valid_sb3_kwargs(name: str, role: str) -> None:
         assert model.gamma == kwargs["gamma"]
         arch = kwargs["policy_kwargs"]["net_arch"]
         assert model.policy_kwargs["net_arch"] == arch
+        if "action_noise" in kwargs:  # None, or 'normal_<sigma>' as SB3's NormalActionNoise
+            noise, written = model.action_noise, kwargs["action_noise"]
+            assert (noise is None) == (written is None)
+            if written is not None:
+                assert np.all(noise._sigma == float(written.removeprefix("normal_")))
         policy.close()
         study.tell(trial, 0.0)
 

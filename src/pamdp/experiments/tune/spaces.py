@@ -155,13 +155,21 @@ def sample_tqc(trial: BaseTrial, prefix: str) -> dict[str, Any]:
     return kwargs
 
 
-def sample_td3(trial: BaseTrial, prefix: str) -> dict[str, Any]:
-    """TD3: the actor-critic space plus the policy delay and the target smoothing noise.
+def sample_action_noise(trial: BaseTrial, prefix: str) -> str | None:
+    """The exploration noise of a deterministic actor (TD3, DDPG): none (SB3's default, which
+    leaves exploration to the random warm-up and the partner) or Gaussian noise of standard
+    deviation 0.1 (the value SB3's examples use), 0.2 or 0.3, written as a preset holds it
+    (``normal_<sigma>``, :func:`pamdp.presets.action_noise`)."""
+    return trial.suggest_categorical(
+        f"{prefix}.action_noise", [None, "normal_0.1", "normal_0.2", "normal_0.3"]
+    )
 
-    No exploration noise is sampled: ``action_noise`` is an object, which a preset file cannot
-    hold; exploration comes from the random warm-up (``learning_starts``) and the partner.
-    """
+
+def sample_td3(trial: BaseTrial, prefix: str) -> dict[str, Any]:
+    """TD3: the actor-critic space plus the policy delay, the target smoothing noise and the
+    exploration noise (:func:`sample_action_noise`)."""
     kwargs = _actor_critic_common(trial, prefix)
+    kwargs["action_noise"] = sample_action_noise(trial, prefix)
     kwargs["policy_delay"] = trial.suggest_categorical(f"{prefix}.policy_delay", [1, 2, 3])
     kwargs["target_policy_noise"] = trial.suggest_categorical(
         f"{prefix}.target_policy_noise", [0.1, 0.2, 0.3]
@@ -171,8 +179,9 @@ def sample_td3(trial: BaseTrial, prefix: str) -> dict[str, Any]:
 
 
 def sample_ddpg(trial: BaseTrial, prefix: str) -> dict[str, Any]:
-    """DDPG: the actor-critic space (see :func:`sample_td3` about exploration noise)."""
+    """DDPG: the actor-critic space and the exploration noise (:func:`sample_action_noise`)."""
     kwargs = _actor_critic_common(trial, prefix)
+    kwargs["action_noise"] = sample_action_noise(trial, prefix)
     kwargs["policy_kwargs"] = {"net_arch": _net_arch(trial, prefix, ("small", "medium", "large"))}
     return kwargs
 
