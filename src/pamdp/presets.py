@@ -339,6 +339,15 @@ def sb3_arguments(kwargs: Mapping[str, Any]) -> dict[str, Any]:
     return arguments
 
 
+def _positive_number_after(prefix: str, value: str) -> float | None:
+    """The positive finite number that follows ``prefix`` in ``value``, or ``None``."""
+    try:
+        number = float(value.removeprefix(prefix)) if value.startswith(prefix) else math.nan
+    except ValueError:
+        return None
+    return number if math.isfinite(number) and number > 0 else None
+
+
 def linear_schedule(key: str, value: str) -> LinearSchedule:
     """``"lin_<start>"`` as SB3's linear schedule from ``start`` to 0.
 
@@ -346,11 +355,8 @@ def linear_schedule(key: str, value: str) -> LinearSchedule:
     """
     from stable_baselines3.common.utils import LinearSchedule  # not on `import pamdp` (torch)
 
-    try:
-        start = float(value[len("lin_"):])
-    except ValueError:
-        start = math.nan
-    if not (math.isfinite(start) and start > 0):
+    start = _positive_number_after("lin_", value)
+    if start is None:
         raise ValueError(
             f"{key}={value!r}: a schedule is written 'lin_<start>' with a positive start, e.g. "
             "'lin_3e-4' (a linear decay to 0 over the run)."
@@ -372,11 +378,8 @@ def action_noise(key: str, value: str, shape: tuple[int, ...]) -> NormalActionNo
     import numpy as np
     from stable_baselines3.common.noise import NormalActionNoise
 
-    try:
-        sigma = float(value[len("normal_"):]) if value.startswith("normal_") else math.nan
-    except ValueError:
-        sigma = math.nan
-    if not (math.isfinite(sigma) and sigma > 0):
+    sigma = _positive_number_after("normal_", value)
+    if sigma is None:
         raise ValueError(
             f"{key}={value!r}: action noise is written 'normal_<sigma>' with a positive sigma, "
             "e.g. 'normal_0.1' (Gaussian noise of that standard deviation in [-1, 1] units)."
