@@ -364,16 +364,16 @@ def linear_schedule(key: str, value: str) -> LinearSchedule:
     return LinearSchedule(start, 0.0, 1.0)
 
 
-def action_noise(key: str, value: str, shape: tuple[int, ...]) -> NormalActionNoise:
+def action_noise(value: str, shape: tuple[int, ...]) -> NormalActionNoise:
     """``"normal_<sigma>"`` as SB3's Gaussian action noise of standard deviation ``sigma`` on
     every dimension of an action of ``shape``, in the agent's normalised ``[-1, 1]`` action
     units: what an off-policy continuous agent (TD3, DDPG, and SAC on top of its own sampling)
     adds to the actions it collects, not to the ones it evaluates or plays as a partner.
 
-    >>> action_noise("action_noise", "normal_0.2", (3,))
+    >>> action_noise("normal_0.2", (3,))
     NormalActionNoise(mu=[0. 0. 0.], sigma=[0.2 0.2 0.2])
 
-    :raises ValueError: naming ``key`` unless ``sigma`` is a positive finite number.
+    :raises ValueError: unless ``sigma`` is a positive finite number.
     """
     import numpy as np
     from stable_baselines3.common.noise import NormalActionNoise
@@ -381,8 +381,9 @@ def action_noise(key: str, value: str, shape: tuple[int, ...]) -> NormalActionNo
     sigma = _positive_number_after("normal_", value)
     if sigma is None:
         raise ValueError(
-            f"{key}={value!r}: action noise is written 'normal_<sigma>' with a positive sigma, "
-            "e.g. 'normal_0.1' (Gaussian noise of that standard deviation in [-1, 1] units)."
+            f"action_noise={value!r}: action noise is written 'normal_<sigma>' with a positive "
+            "sigma, e.g. 'normal_0.1' (Gaussian noise of that standard deviation in [-1, 1] "
+            "units)."
         )
     return NormalActionNoise(np.zeros(shape), np.full(shape, sigma))
 

@@ -788,7 +788,7 @@ def _build_model(
                 f"The {role} agent {cls.__name__} got action_noise={noise!r}; only off-policy "
                 "agents with a continuous action space (SAC, TD3, DDPG, TQC) take action noise."
             )
-        kwargs["action_noise"] = action_noise("action_noise", noise, view.action_space.shape)
+        kwargs["action_noise"] = action_noise(noise, view.action_space.shape)
     try:
         model = cls(policy, view, seed=seed, device=device, **kwargs)
     except AssertionError as e:  # SB3 checks its arguments with assert
