@@ -31,7 +31,7 @@ from typing import Any
 
 import numpy as np
 
-from greedy_gap import load_pair, pair_parser, pair_runs, success_rate
+from greedy_gap import discrete_choice, load_pair, pair_parser, pair_runs, success_rate
 
 WAYS = ("as trained", "critic's choice", "critic's parameters")
 
@@ -74,9 +74,7 @@ def act(agent: Any, obs: np.ndarray, way: str, samples: int) -> Any:
         k = int(np.argmax(critic_values(model, seen, means)))
         normalized = means[k]
     else:
-        discrete = agent.models["discrete"].predict(agent._observation_for("discrete", batch),
-                                                    deterministic=True)
-        k = int(np.asarray(discrete[0]).reshape(-1)[0])
+        k = discrete_choice(agent, batch, deterministic=True)
         seen = agent._parameter_observation(batch, np.array([k]))
         mean = model.policy.scale_action(model.predict(seen, deterministic=True)[0])
         with torch.no_grad():

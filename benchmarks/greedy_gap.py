@@ -38,17 +38,21 @@ def load_pair(run_dir: Path, model: str) -> tuple[Any, Any]:
     return agent, make_env(cfg, None)
 
 
+def discrete_choice(agent: Any, batch: np.ndarray, deterministic: bool) -> int:
+    """The discrete agent's ``k`` for a batch of one observation, greedy or sampled."""
+    seen = agent._observation_for("discrete", batch)
+    return int(np.asarray(agent.models["discrete"].predict(seen, deterministic)[0]).reshape(-1)[0])
+
+
 def act(agent: Any, obs: np.ndarray, greedy_choice: bool, greedy_parameters: bool) -> Any:
     """One PAMDP action of ``agent``, each half greedy or sampled (as :meth:`predict` does with
     one flag for both)."""
     batch, _ = agent._observation_batch(obs)
-    discrete = agent.models["discrete"].predict(agent._observation_for("discrete", batch),
-                                                deterministic=greedy_choice)
-    k = np.asarray(discrete[0]).reshape(1).astype(np.int64)
-    normalized = agent.models["continuous"].predict(agent._parameter_observation(batch, k),
-                                                    deterministic=greedy_parameters)
+    k = discrete_choice(agent, batch, greedy_choice)
+    normalized = agent.models["continuous"].predict(
+        agent._parameter_observation(batch, np.array([k])), deterministic=greedy_parameters)
     parameters = agent.layout.to_env(np.asarray(normalized[0]).reshape(1, -1))
-    return agent.layout.action(int(k[0]), parameters[0])
+    return agent.layout.action(k, parameters[0])
 
 
 def success_rate(env: Any, policy: Callable[[np.ndarray], Any], episodes: int,
