@@ -26,14 +26,17 @@ on one environment at one budget, over one or more seeds::
         "first_solved_steps": 32000.0,      # mean over those runs of their first such
         "first_solved_wall_s": 190.0,       #   evaluation (null if none)
         "wall_per_10k_s": 55.0              # mean wall time per 10,000 PAMDP steps
-      }
-    }
+      },
+      "change": "...", "hypothesis": "..."  # optional, both or neither: a candidate change
+    }                                       #   to a block, and why it might help
 
 "best" is the best periodic evaluation (the paper's metric) and its success rate, "final" the
 greedy evaluation after training; success is Platform's reaching the right edge, Goal's
 P(goal). :func:`check_records` is what the docs build runs on every file, so a malformed record
 fails the build with its file and key named. :func:`render` is the Results page,
-:func:`render_race` the Race page (the records that carry ``race``).
+:func:`render_race` the Race page (the records that carry ``race``), :func:`render_candidates` the
+table of a file's candidates that a docs page puts where it writes
+``<!-- candidates: FILE.json -->`` (``docs/hooks/results.py``).
 """
 
 from __future__ import annotations
@@ -50,7 +53,10 @@ RUN_KEYS = ("seed", "best_return", "best_success", "final_return", "final_succes
             "wall_seconds")
 REQUIRED = ("method", "env", "budget", "seeds", "runs", "wall_seconds", "command", "date",
             "commit")
-OPTIONAL = ("title", "notes", "transcribed", "race")
+OPTIONAL = ("title", "notes", "transcribed", "race", "change", "hypothesis")
+#: A record of a candidate change to a block names the change and why it might help, both
+#: Markdown; :func:`render_candidates` tabulates such records.
+CANDIDATE_KEYS = ("change", "hypothesis")
 RACE_KEYS = ("reference", "solved_runs", "first_solved_steps", "first_solved_wall_s",
              "wall_per_10k_s")
 BUDGET_UNITS = ("steps", "episodes")
@@ -82,7 +88,7 @@ def make_record(method: str, env: str, budget: dict[str, int], runs: Sequence[di
     """A checked record of runs measured now, in this checkout.
 
     :param runs: one dict per seed with the keys of ``RUN_KEYS`` (NaN or missing: not measured).
-    :param extra: ``title``, ``notes``, ``race``.
+    :param extra: ``title``, ``notes``, ``race``, ``change`` and ``hypothesis``.
     """
     rows = [{"seed": int(run["seed"]), **{key: _number(run.get(key)) for key in RUN_KEYS[1:]}}
             for run in runs]
@@ -132,6 +138,11 @@ def check_record(record: Any, where: str) -> None:
         raise ValueError(f"{where}: 'seeds' must list the seeds of 'runs' in order.")
     if "race" in record:
         _check_race(record["race"], len(runs), where)
+    given = [key for key in CANDIDATE_KEYS if key in record]
+    if given and (len(given) < len(CANDIDATE_KEYS) or not all(
+            isinstance(record[key], str) and record[key] for key in CANDIDATE_KEYS)):
+        raise ValueError(f"{where}: a candidate's record needs both {list(CANDIDATE_KEYS)} as "
+                         f"non-empty strings, got {given}.")
 
 
 def _check_race(race: Any, n_runs: int, where: str) -> None:
@@ -242,6 +253,22 @@ def _section(record: dict[str, Any], digits: int) -> list[str]:
     if record.get("notes"):
         lines += ["", record["notes"]]
     return lines
+
+
+def render_candidates(records: list[dict[str, Any]]) -> str:
+    """The table of the candidate records (those with :data:`CANDIDATE_KEYS`), in their order:
+    the change, why it might help, and the final success of each seed any of them ran."""
+    candidates = [record for record in records if "change" in record]
+    if not candidates:
+        raise ValueError("no record names a change: candidates need 'change' and 'hypothesis'.")
+    seeds = sorted({run["seed"] for record in candidates for run in record["runs"]})
+    lines = [f"| change | why it might help | {' | '.join(map(str, seeds))} |",
+             f"|---|---|{'---:|' * len(seeds)}"]
+    for record in candidates:
+        final = {run["seed"]: run["final_success"] for run in record["runs"]}
+        cells = " | ".join(_cell(final.get(seed), 3) for seed in seeds)
+        lines.append(f"| {record['change']} | {record['hypothesis']} | {cells} |")
+    return "\n".join(lines) + "\n"
 
 
 def _mean(values: list[float | None]) -> float | None:

@@ -9,6 +9,7 @@ import os
 import subprocess
 import sys
 from pathlib import Path
+from types import SimpleNamespace
 
 import pytest
 
@@ -100,6 +101,45 @@ def test_render_shows_every_seed_mean_std_and_unmeasured_cells():
     # overview: one row per record, the success count over the runs that measured it
     assert "| Platform-v0 | hybrid-ppo-sac | 1,000 PAMDP steps | 2 |" in page
     assert "| 1 of 2 |" in page
+
+
+def _candidate(change: str, finals: dict[int, float]) -> dict:
+    runs = [{"seed": seed, "best_return": None, "best_success": None, "final_return": None,
+             "final_success": final, "wall_seconds": None} for seed, final in finals.items()]
+    return records.make_record("hybrid-dqn-sac", "Goal-v0", {"steps": 100}, runs, "pamdp train",
+                               None, change=change, hypothesis=f"why {change}")
+
+
+def test_candidates_render_one_row_each_with_every_seed_any_of_them_ran():
+    table = records.render_candidates([
+        _candidate("`a=1`", {327: 0.8, 328: 0.75}), _record(), _candidate("b", {327: 0.7004})])
+    assert table.splitlines() == [
+        "| change | why it might help | 327 | 328 |", "|---|---|---:|---:|",
+        "| `a=1` | why `a=1` | 0.800 | 0.750 |", "| b | why b | 0.700 | — |"]
+    with pytest.raises(ValueError, match="no record names a change"):
+        records.render_candidates([_record()])
+    half = _candidate("c", {327: 0.7})
+    del half["hypothesis"]
+    with pytest.raises(ValueError, match="here: a candidate's record needs both"):
+        records.check_record(half, "here")
+    with pytest.raises(ValueError, match="needs both"):
+        records.check_record({**_candidate("c", {327: 0.7}), "hypothesis": ""}, "here")
+
+
+def test_the_docs_hook_puts_a_results_files_candidates_where_a_page_names_it():
+    spec = importlib.util.spec_from_file_location("results_hook", ROOT / "docs" / "hooks" /
+                                                  "results.py")
+    hook = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(hook)
+
+    presets = SimpleNamespace(file=SimpleNamespace(src_path="guide/presets.md"))
+    page = hook.on_page_markdown(
+        "before\n\n<!-- candidates: goal-candidates-dev.json -->\n\nafter", presets, None, None)
+    committed = records.load_records(ROOT / "docs" / "results" / "goal-candidates-dev.json")
+    assert records.render_candidates(committed) in page
+    assert page.startswith("before") and page.endswith("after") and "<!--" not in page
+    with pytest.raises(ValueError, match=r"guide/presets\.md: .*missing\.json.* names no"):
+        hook.on_page_markdown("<!-- candidates: missing.json -->", presets, None, None)
 
 
 def test_the_committed_records_are_valid():

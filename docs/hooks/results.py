@@ -1,4 +1,6 @@
-"""MkDocs hook: the Results and Race pages, rendered from the records in ``docs/results/*.json``.
+"""MkDocs hook: the Results and Race pages, rendered from the records in ``docs/results/*.json``,
+and each ``<!-- candidates: FILE.json -->`` of a page replaced by the table of the candidate
+records of ``docs/results/FILE.json``.
 
 The record format and the rendering are ``benchmarks/records.py``; a malformed record fails the
 build with its file and key named.
@@ -6,6 +8,7 @@ build with its file and key named.
 
 from __future__ import annotations
 
+import re
 import sys
 from pathlib import Path
 
@@ -14,7 +17,9 @@ from mkdocs.structure.files import File, Files
 ROOT = Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(ROOT / "benchmarks"))
 
-from records import load_records, render, render_race  # noqa: E402
+from records import load_records, render, render_candidates, render_race  # noqa: E402
+
+CANDIDATES = re.compile(r"<!-- candidates: ([\w.-]+\.json) -->")
 
 HEADER = """# Results
 
@@ -68,3 +73,13 @@ def on_files(files: Files, config) -> Files:
     files.append(File.generated(config, "race.md",
                                 content=RACE_HEADER + render_race(records, race_figure)))
     return files
+
+
+def on_page_markdown(markdown: str, page, config, files) -> str:
+    def table(match: re.Match) -> str:
+        path = ROOT / "docs" / "results" / match.group(1)
+        if not path.exists():
+            raise ValueError(f"{page.file.src_path}: {match.group(0)} names no results file.")
+        return render_candidates(load_records(path))
+
+    return CANDIDATES.sub(table, markdown)
