@@ -138,6 +138,8 @@ def test_the_docs_hook_puts_a_results_files_candidates_where_a_page_names_it():
     committed = records.load_records(ROOT / "docs" / "results" / "goal-candidates-dev.json")
     assert records.render_candidates(committed) in page
     assert page.startswith("before") and page.endswith("after") and "<!--" not in page
+    quoted = "write `<!-- candidates: goal-candidates-dev.json -->` on a line of its own"
+    assert hook.on_page_markdown(quoted, presets, None, None) == quoted
     with pytest.raises(ValueError, match=r"guide/presets\.md: .*missing\.json.* names no"):
         hook.on_page_markdown("<!-- candidates: missing.json -->", presets, None, None)
 

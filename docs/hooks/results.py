@@ -1,5 +1,5 @@
 """MkDocs hook: the Results and Race pages, rendered from the records in ``docs/results/*.json``,
-and each ``<!-- candidates: FILE.json -->`` of a page replaced by the table of the candidate
+and each line ``<!-- candidates: FILE.json -->`` of a page replaced by the table of the candidate
 records of ``docs/results/FILE.json``.
 
 The record format and the rendering are ``benchmarks/records.py``; a malformed record fails the
@@ -19,7 +19,8 @@ sys.path.insert(0, str(ROOT / "benchmarks"))
 
 from records import load_records, render, render_candidates, render_race  # noqa: E402
 
-CANDIDATES = re.compile(r"<!-- candidates: ([\w.-]+\.json) -->")
+#: The marker, on a line of its own (so that prose may quote it), of a results file's candidates.
+CANDIDATES = re.compile(r"^<!-- candidates: ([\w.-]+\.json) -->$", re.MULTILINE)
 
 HEADER = """# Results
 
