@@ -139,8 +139,8 @@ def check_record(record: Any, where: str) -> None:
     if "race" in record:
         _check_race(record["race"], len(runs), where)
     given = [key for key in CANDIDATE_KEYS if key in record]
-    if given and (len(given) < len(CANDIDATE_KEYS) or not all(
-            isinstance(record[key], str) and record[key] for key in CANDIDATE_KEYS)):
+    if given and not all(isinstance(record.get(key), str) and record[key]
+                         for key in CANDIDATE_KEYS):
         raise ValueError(f"{where}: a candidate's record needs both {list(CANDIDATE_KEYS)} as "
                          f"non-empty strings, got {given}.")
 
